@@ -119,7 +119,7 @@ fn recommend_in(dir: &Path, threads: &str) -> (Vec<u8>, Vec<(String, Vec<u8>)>) 
             "--ratio",
             "2.57",
             "--pool",
-            "2",
+            "1",
             "--references",
             "1",
             "--top",
@@ -149,7 +149,7 @@ fn recommend_output_and_determinism_across_thread_counts() {
     );
     let v: Value = serde_json::from_slice(&json_a).unwrap();
     let c = v["candidates"].as_array().unwrap();
-    assert_eq!(c.len(), 3);
+    assert_eq!(c.len(), 2);
     for key in [
         "teeth",
         "ratio",
@@ -169,6 +169,8 @@ fn recommend_output_and_determinism_across_thread_counts() {
         "tolerance_loss_pct",
         "decision",
         "objective",
+        "rating",
+        "sizing_loop",
     ] {
         assert!(c[0].get(key).is_some(), "missing {key}");
     }
@@ -198,13 +200,19 @@ fn recommend_output_and_determinism_across_thread_counts() {
             assert!(!o[key].is_null(), "objective.{key}");
         }
     }
-    let v: Vec<f64> = c
+    // Sets that pass their rating first, each group by vibration.
+    let v: Vec<(bool, f64)> = c
         .iter()
-        .map(|x| x["vibration_m_s"].as_f64().unwrap())
+        .map(|x| {
+            (
+                x["rating"]["pass"] == false,
+                x["vibration_m_s"].as_f64().unwrap(),
+            )
+        })
         .collect();
     assert!(
-        v.windows(2).all(|w| w[0] <= w[1]),
-        "not ranked by vibration: {v:?}"
+        v.windows(2).all(|w| (w[0].0, w[0].1) <= (w[1].0, w[1].1)),
+        "not ranked by rating, then vibration: {v:?}"
     );
     let md =
         String::from_utf8(files_a.iter().find(|f| f.0 == "rec.md").unwrap().1.clone()).unwrap();
@@ -253,10 +261,8 @@ fn infeasible_limits_give_the_reason() {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/ev-reducer.toml"),
     )
     .unwrap();
-    let base = base.replace(
-        "allowable_contact_mpa = 1400.0",
-        "allowable_contact_mpa = 20.0",
-    );
+    // The rating's contact limit (the sizing's, with a [rating] section).
+    let base = base.replace("sigma_hlim_mpa = 1500.0", "sigma_hlim_mpa = 20.0");
     let path = dir.path().join("weak.toml");
     std::fs::write(&path, base).unwrap();
     let out = gearopt()

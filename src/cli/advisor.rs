@@ -171,6 +171,7 @@ struct Out<'a> {
     sized: usize,
     feasible: usize,
     dropped: usize,
+    selections: &'a [gearopt::design::recommend::Selection],
     candidates: &'a [gearopt::design::recommend::Candidate],
 }
 
@@ -233,6 +234,7 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
             sized: rec.sized,
             feasible: rec.feasible,
             dropped: rec.dropped_count,
+            selections: &rec.selections,
             candidates: &rec.candidates,
         };
         print!("{}", json(&out)?);
@@ -295,12 +297,35 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
             ),
             num(c.vibration_m_s * 1e3),
             num(c.mass_kg),
-            match &c.rating {
-                None => "-".to_string(),
-                Some(r) if r.flags.is_empty() => "pass".to_string(),
-                Some(r) => format!("FAIL: {}", r.flags.join("; ")),
-            }
+            rating_words(c)
         );
     }
+    let looped: Vec<_> = rec
+        .candidates
+        .iter()
+        .filter_map(|c| c.sizing_loop.as_ref())
+        .collect();
+    if !looped.is_empty() {
+        println!(
+            "  sizing loop (size with ISO K_v, run the dynamics, re-size with the model's K_v): {} of {} converged",
+            looped.iter().filter(|l| l.converged).count(),
+            looped.len()
+        );
+        if let Some(c) = rec.candidates.first()
+            && let Some(l) = &c.sizing_loop
+        {
+            println!("  rank 1: {}", l.outcome);
+        }
+    }
     Ok(())
+}
+
+/// The rating column: pass or FAIL with the binding limits, and the flags.
+fn rating_words(c: &gearopt::design::recommend::Candidate) -> String {
+    match &c.rating {
+        None => "-".to_string(),
+        Some(r) if r.pass && r.flags.is_empty() => "pass".to_string(),
+        Some(r) if r.pass => format!("pass; {}", r.flags.join("; ")),
+        Some(r) => format!("FAIL: {}", r.flags.join("; ")),
+    }
 }

@@ -547,29 +547,7 @@ pub fn check_design_with(
             .collect(),
         worse: best_eval.worse(),
     };
-    // Largest loads over the band: a peak between two speeds of the chosen
-    // grid shows on the grid twice as dense, so take the larger of both and
-    // report how far the denser grid moved it.
-    let (coarse, dense) = (
-        best_eval.max_dynamic_factor(),
-        fine_best.max_dynamic_factor(),
-    );
-    let dyn_max: [(f64, f64); 2] = std::array::from_fn(|s| {
-        if dense[s].0 > coarse[s].0 {
-            dense[s]
-        } else {
-            coarse[s]
-        }
-    });
-    let (cl_coarse, cl_dense) = (best_eval.max_contact_loss(), fine_best.max_contact_loss());
-    let loads = Loads {
-        dynamic_factor: dyn_max.map(|d| d.0),
-        dynamic_factor_at: dyn_max.map(|d| to_x(d.1)),
-        dynamic_factor_grid_change_pct: std::array::from_fn(|s| {
-            (dense[s].0 - coarse[s].0).abs() / coarse[s].0.max(f64::MIN_POSITIVE) * 100.0
-        }),
-        contact_loss: std::array::from_fn(|s| cl_coarse[s].max(cl_dense[s])),
-    };
+    let loads = loads_of(&best_eval, fine_best, &to_x);
     let plan_steps = |w: f64| {
         crate::analysis::response::Plan::new(train, w, settings)
             .map(|p| p.n_p)
@@ -663,6 +641,62 @@ pub fn check_design_with(
         natural_frequencies,
         resonances: crossings(train, band),
     })
+}
+
+/// Largest loads over the band from an evaluation on the chosen speed grid
+/// and one on the grid twice as dense: a peak between two speeds of the
+/// chosen grid shows on the denser one, so the larger of both is taken and
+/// the change reported. Speeds in the unit of `to_x`.
+fn loads_of(coarse_eval: &BandEval, dense_eval: &BandEval, to_x: &dyn Fn(f64) -> f64) -> Loads {
+    let (coarse, dense) = (
+        coarse_eval.max_dynamic_factor(),
+        dense_eval.max_dynamic_factor(),
+    );
+    let dyn_max: [(f64, f64); 2] = std::array::from_fn(|s| {
+        if dense[s].0 > coarse[s].0 {
+            dense[s]
+        } else {
+            coarse[s]
+        }
+    });
+    let (cl_coarse, cl_dense) = (
+        coarse_eval.max_contact_loss(),
+        dense_eval.max_contact_loss(),
+    );
+    Loads {
+        dynamic_factor: dyn_max.map(|d| d.0),
+        dynamic_factor_at: dyn_max.map(|d| to_x(d.1)),
+        dynamic_factor_grid_change_pct: std::array::from_fn(|s| {
+            (dense[s].0 - coarse[s].0).abs() / coarse[s].0.max(f64::MIN_POSITIVE) * 100.0
+        }),
+        contact_loss: std::array::from_fn(|s| cl_coarse[s].max(cl_dense[s])),
+    }
+}
+
+/// The loads of [`check_design`] at one phasing `phi2` without the phasing
+/// search: the band objective of `design` on `speeds` uniform speeds (the
+/// count a full check converged to) and on the grid twice as dense, both
+/// evaluated at `phi2`. The sizing loop of `recommend` uses it between full
+/// checks. Speeds in `Loads` are input rpm for physical designs.
+pub fn band_loads(
+    design: &Design,
+    train: &GearTrain,
+    settings: &SimSettings,
+    speeds: usize,
+    phi2: f64,
+    progress: Progress,
+) -> Result<Loads> {
+    let (band, _) = band_of(design, train)?;
+    let adv = &design.advisor;
+    let objective = BandObjective::uniform(band, speeds, adv.weights, adv.directions, *settings)?;
+    let fine = objective.refined();
+    let y0 = &design.initial_state;
+    let (coarse, dense) = rayon::join(
+        || objective.eval(train, phi2, y0, progress),
+        || fine.eval(train, phi2, y0, progress),
+    );
+    let to_x = |w: f64| train.physical.as_ref().map_or(w, |p| p.rpm_from_omega1(w));
+    Ok(loads_of(&coarse?, &dense?, &to_x))
 }
 
 /// Branch differences of one evaluation, in the speed unit of `to_x`.

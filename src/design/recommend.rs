@@ -14,12 +14,13 @@
 //! the best phasing is the same); then mass; then |ratio error|; then the
 //! teeth, lexicographically (deterministic tie-break).
 
-use super::check::{CheckReport, check_design, check_design_with};
+use super::check::{CheckReport, Loads, band_loads, check_design, check_design_with};
 use super::enumerate::{EnumerateSettings, ToothSet, enumerate};
+use super::rate::{SizingKv, SizingRater};
 use super::search::SearchSettings;
 use super::sizing::{
-    SizingLimits, SizingOutcome, StageSize, contact_ratio_factor, elasticity_factor,
-    form_stress_factor, size_train, zone_factor,
+    RatedOutcome, SizingLimits, SizingOutcome, StageSize, contact_ratio_factor, elasticity_factor,
+    form_stress_factor, size_train, size_train_rated, zone_factor,
 };
 use crate::analysis::SimSettings;
 use crate::analysis::sweep::Progress;
@@ -84,9 +85,12 @@ pub struct Candidate {
     /// Discretisation and convergence of the candidate's objective.
     pub objective: super::check::ObjectiveSummary,
     /// ISO 6336 rating of both stages with the model's dynamic factor (base
-    /// designs with a `[rating]` section): the sizing does not yet re-size
-    /// with it, so a failing set is flagged, not dropped.
+    /// designs with a `[rating]` section), at the final geometry of the
+    /// sizing loop.
     pub rating: Option<super::rate::Rating>,
+    /// The sizing loop (size with ISO `K_v`, run the dynamics, re-size with
+    /// the model's `K_v`, ...): base designs with a `[rating]` section.
+    pub sizing_loop: Option<SizingLoop>,
     /// Vibration at the mounting a reviewer would use (the rounded optimum
     /// when phasing matters, else as drawn), `J b_n w_n` (m/s).
     pub vibration_m_s: f64,
@@ -117,6 +121,44 @@ pub struct Candidate {
     pub check: CheckReport,
 }
 
+/// One sizing of the loop: the dynamic factors it used and the geometry it gave.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LoopStep {
+    /// Dynamic factor per stage used by this sizing.
+    pub k_v: [f64; 2],
+    /// Where it came from: `iso` (ISO 6336-1 method B, largest over the
+    /// band), `model` (the full check of the previous geometry), `model
+    /// (band)` (the band at the previous geometry's optimum phasing, no
+    /// phasing search).
+    pub k_v_source: String,
+    /// Module per stage, mm (`None`: infeasible with these factors).
+    pub module_mm: Option<[f64; 2]>,
+    /// Face width per stage, mm.
+    pub face_width_mm: Option<[f64; 2]>,
+    /// Gear mass, kg.
+    pub mass_kg: Option<f64>,
+}
+
+/// The sizing loop of one candidate.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SizingLoop {
+    /// The final geometry passes its ISO 6336 rating with the dynamic
+    /// factor of its own full check (so re-sizing is not needed).
+    pub converged: bool,
+    /// Every sizing in order (the first uses ISO `K_v`).
+    pub steps: Vec<LoopStep>,
+    /// Full checks (phasing searches) run.
+    pub full_checks: usize,
+    /// How it ended, in words.
+    pub outcome: String,
+}
+
+/// Largest number of re-sizings with the model's `K_v` per candidate.
+pub const MAX_LOOP_SIZINGS: usize = 8;
+/// Largest number of full checks per candidate in the loop (the final
+/// geometry always gets one).
+pub const MAX_LOOP_CHECKS: usize = 3;
+
 /// A tooth set dropped by sizing, with the reason.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Dropped {
@@ -124,6 +166,23 @@ pub struct Dropped {
     pub teeth: [u32; 4],
     /// Why.
     pub reason: String,
+}
+
+/// One selection of the sets to analyse: sized with one dynamic factor.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Selection {
+    /// The `K_v` per stage the sets were sized with: `None` for ISO 6336-1
+    /// method B (the first selection), else the largest the dynamic model
+    /// found in the earlier selection's candidates.
+    pub k_v: Option<[f64; 2]>,
+    /// Sets feasible with it.
+    pub feasible: usize,
+    /// Sets analysed (the lightest feasible not analysed before).
+    pub analysed: usize,
+    /// Of those, the sets that pass their rating after the loop.
+    pub passing: usize,
+    /// Why the first infeasible sets were dropped (up to 3).
+    pub examples: Vec<String>,
 }
 
 /// The whole recommendation.
@@ -141,6 +200,9 @@ pub struct Recommendation {
     pub dropped_count: usize,
     /// Candidates in rank order.
     pub candidates: Vec<Candidate>,
+    /// The selections of sets analysed (a second one, sized with the
+    /// model's `K_v`, when no set of the first passes its rating).
+    pub selections: Vec<Selection>,
     /// Seconds spent per phase `[enumeration, sizing, dynamics]` (not in reports).
     #[serde(skip)]
     pub timing_s: [f64; 3],
@@ -271,6 +333,234 @@ pub fn hunting_first(keys: &[(f64, f64, bool)], tol: f64) -> Vec<usize> {
     order
 }
 
+/// Size `set` with the ISO 6336 rating of the base design at dynamic
+/// factors `kv`: the snapped sizes and mass, or why no size passes.
+fn size_rated(
+    base: &Design,
+    set: &ToothSet,
+    limits: &SizingLimits,
+    kv: [SizingKv; 2],
+) -> Result<SizeResult> {
+    let DesignForm::Physical(p) = &base.form else {
+        return Err(Error::invalid(
+            "design",
+            "dimensionless",
+            "a physical base design",
+        ));
+    };
+    let rater = SizingRater::new(base, set.teeth, set.profile_shift, kv)?;
+    Ok(
+        match size_train_rated(set.teeth, p.torque_nm, limits, |s, m, b| {
+            rater.stresses(s, m, b)
+        })? {
+            RatedOutcome::Sized { stages, mass_kg } => Ok((
+                [stages[0].snapped.clone(), stages[1].snapped.clone()],
+                mass_kg,
+            )),
+            RatedOutcome::Infeasible { reason } => Err(reason),
+        },
+    )
+}
+
+/// Snapped sizes and mass (kg) of a set, or why it has none.
+type SizeResult = std::result::Result<([StageSize; 2], f64), String>;
+
+/// A sized set: teeth, snapped sizes per stage, mass (kg).
+type Feasible = (ToothSet, [StageSize; 2], f64);
+
+/// What [`close_loop`] ends with: the final geometry and its full check.
+struct ClosedLoop {
+    sizes: [StageSize; 2],
+    mass_kg: f64,
+    design: Design,
+    train: GearTrain,
+    check: CheckReport,
+    summary: SizingLoop,
+}
+
+/// The model's dynamic factors of `loads`, never below those of `used`
+/// (per stage, the larger `K_v` with its speed).
+fn raise_kv(used: Option<[SizingKv; 2]>, loads: &Loads) -> [SizingKv; 2] {
+    std::array::from_fn(|s| {
+        let new = SizingKv::Model {
+            k_v: loads.dynamic_factor[s],
+            at_rpm: loads.dynamic_factor_at[s],
+        };
+        match used.map(|u| u[s]) {
+            Some(old @ SizingKv::Model { k_v, .. }) if k_v >= loads.dynamic_factor[s] => old,
+            _ => new,
+        }
+    })
+}
+
+fn kv_values(kv: &[SizingKv; 2]) -> [f64; 2] {
+    kv.map(|k| match k {
+        SizingKv::Model { k_v, .. } => k_v,
+        SizingKv::Iso => f64::NAN,
+    })
+}
+
+fn same_geometry(a: &[StageSize; 2], b: &[StageSize; 2]) -> bool {
+    (0..2).all(|s| a[s].module_mm == b[s].module_mm && a[s].face_width_mm == b[s].face_width_mm)
+}
+
+fn loop_step(kv: [f64; 2], source: &str, sized: Option<(&[StageSize; 2], f64)>) -> LoopStep {
+    LoopStep {
+        k_v: kv,
+        k_v_source: source.to_string(),
+        module_mm: sized.map(|(s, _)| [s[0].module_mm, s[1].module_mm]),
+        face_width_mm: sized.map(|(s, _)| [s[0].face_width_mm, s[1].face_width_mm]),
+        mass_kg: sized.map(|(_, m)| m),
+    }
+}
+
+/// The sizing loop of one set (docs/sizing.md): `sizes` come from the
+/// sizing with ISO 6336-1 method B `K_v`. Each geometry gets the model's
+/// `K_v` per stage from the band at one phasing ([`band_loads`]: the as-drawn
+/// phasing until a full check has found the optimum, then that optimum);
+/// while the geometry fails its rating with it, the set is re-sized with it
+/// (`K_v` never lowered, so the geometry only grows). A geometry that passes
+/// gets a full check (converged band objective, phasing search), and the
+/// loop has converged when it passes with the `K_v` of its own full check.
+/// Bounded by [`MAX_LOOP_SIZINGS`] and [`MAX_LOOP_CHECKS`]; the final
+/// geometry always has a full check, so the candidate's rating is its own.
+#[allow(clippy::too_many_arguments)]
+fn close_loop(
+    base: &Design,
+    set: &ToothSet,
+    sizes: &[StageSize; 2],
+    mass: f64,
+    limits: &SizingLimits,
+    settings: &SimSettings,
+    full_check: &(dyn Fn(&Design, &GearTrain) -> Result<CheckReport> + Sync),
+    progress: Progress,
+) -> Result<ClosedLoop> {
+    // The ISO K_v the first sizing used (for the record).
+    let iso = SizingRater::new(base, set.teeth, set.profile_shift, [SizingKv::Iso; 2])?;
+    let iso_kv: [f64; 2] = std::array::from_fn(|s| {
+        iso.iso_kv(s, sizes[s].module_mm, sizes[s].face_width_mm)
+            .map_or(f64::NAN, |k| k.0)
+    });
+    let mut steps = vec![loop_step(iso_kv, "iso", Some((sizes, mass)))];
+    let mut sizes = sizes.clone();
+    let mut mass = mass;
+    let mut design = candidate_design(base, set, &sizes)?;
+    let mut train = train_from_design(&design)?;
+    // Speeds and phasing of the cheap evaluations: the start grid and the
+    // as-drawn phasing until a full check gives the converged count and the
+    // optimum.
+    let mut speeds = super::check::start_objective(&design, &train, settings)?
+        .speeds
+        .len();
+    let mut phi2 = 0.0;
+    let band = |design: &Design, train: &GearTrain, speeds: usize, phi2: f64| {
+        band_loads(design, train, settings, speeds, phi2, progress)
+    };
+    let mut loads = band(&design, &train, speeds, phi2)?;
+    let mut check: Option<CheckReport> = None;
+    let mut full_checks = 0;
+    let mut source = "model (band)";
+    let mut outcome = String::new();
+    let mut used: Option<[SizingKv; 2]> = None;
+    let mut sizings = 0;
+    loop {
+        let full = check.is_some() && source == "model";
+        let passes = super::rate::rate_design(&design, &loads)?.is_none_or(|r| r.pass);
+        if passes {
+            if full {
+                break;
+            }
+            if full_checks == MAX_LOOP_CHECKS {
+                outcome = format!("{MAX_LOOP_CHECKS} full checks");
+                break;
+            }
+            let c = full_check(&design, &train)?;
+            full_checks += 1;
+            loads = c.loads.clone();
+            speeds = c.objective.speeds;
+            phi2 = c.optimal_phi2;
+            check = Some(c);
+            source = "model";
+            continue;
+        }
+        if sizings == MAX_LOOP_SIZINGS {
+            outcome = format!("{MAX_LOOP_SIZINGS} re-sizings and the geometry still fails");
+            break;
+        }
+        // K_v is never lowered: the geometry only grows, so the loop ends.
+        let kv = raise_kv(used, &loads);
+        used = Some(kv);
+        sizings += 1;
+        match size_rated(base, set, limits, kv)? {
+            Err(reason) => {
+                steps.push(loop_step(kv_values(&kv), source, None));
+                outcome = format!(
+                    "re-sizing with the model's K_v = {:.2} / {:.2} finds no size: {reason}",
+                    kv_values(&kv)[0],
+                    kv_values(&kv)[1]
+                );
+                break;
+            }
+            Ok((new, new_mass)) => {
+                steps.push(loop_step(kv_values(&kv), source, Some((&new, new_mass))));
+                if same_geometry(&new, &sizes) {
+                    // Sized for its K_v yet failing: the rating's speed-
+                    // dependent factors moved; a full check decides.
+                    if full || full_checks == MAX_LOOP_CHECKS {
+                        outcome = "the geometry sized for the model's K_v fails its rating".into();
+                        break;
+                    }
+                    let c = full_check(&design, &train)?;
+                    full_checks += 1;
+                    loads = c.loads.clone();
+                    speeds = c.objective.speeds;
+                    phi2 = c.optimal_phi2;
+                    check = Some(c);
+                    source = "model";
+                    continue;
+                }
+                sizes = new;
+                mass = new_mass;
+                design = candidate_design(base, set, &sizes)?;
+                train = train_from_design(&design)?;
+                loads = band(&design, &train, speeds, phi2)?;
+                source = "model (band)";
+            }
+        }
+    }
+    // The final geometry's own full check.
+    let check = match check {
+        Some(c) if source == "model" => c,
+        _ => {
+            full_checks += 1;
+            full_check(&design, &train)?
+        }
+    };
+    let converged = check.rating.as_ref().is_none_or(|r| r.pass);
+    if converged {
+        outcome = format!(
+            "converged after {} sizing(s) and {full_checks} full check(s): the final geometry passes \
+             its rating with its own model K_v = {:.2} / {:.2}",
+            steps.len(),
+            check.loads.dynamic_factor[0],
+            check.loads.dynamic_factor[1]
+        );
+    }
+    Ok(ClosedLoop {
+        sizes,
+        mass_kg: mass,
+        design,
+        train,
+        check,
+        summary: SizingLoop {
+            converged,
+            steps,
+            full_checks,
+            outcome,
+        },
+    })
+}
+
 /// Run the pipeline on a physical base design.
 pub fn recommend(
     base: &Design,
@@ -289,109 +579,233 @@ pub fn recommend(
     let t1 = std::time::Instant::now();
     let limits = sizing_limits(&base.limits, p);
     limits.check()?;
+    let fails = |c: &Candidate| c.rating.as_ref().is_some_and(|r| !r.pass);
     // Size exactly only the sets that can be light: the lightest by the
     // continuous lower bound (all sets), then the clarabel GP and snapping.
+    // With a rating, the bound uses its permissible stresses and K_A K_Hbeta
+    // (K_v = 1, Y_F Y_S by the tip-load fit, Z_B = 1: still a bound), so
+    // that it orders the sets as the rated sizing will.
+    let bound_limits = match &base.rating {
+        Some(r) => SizingLimits {
+            allowable_bending_mpa: r
+                .sigma_flim_mpa
+                .iter()
+                .fold(f64::INFINITY, |a, &x| a.min(2.0 * x / r.s_fmin)),
+            allowable_contact_mpa: r
+                .sigma_hlim_mpa
+                .iter()
+                .fold(f64::INFINITY, |a, &x| a.min(x / r.s_hmin)),
+            load_factor: r.application_factor * r.face_load_factor,
+            ..limits.clone()
+        },
+        None => limits.clone(),
+    };
     let mut bounds: Vec<(f64, usize)> = sets
         .par_iter()
         .enumerate()
-        .map(|(i, set)| (mass_lower_bound(set, p.torque_nm, &limits), i))
+        .map(|(i, set)| (mass_lower_bound(set, p.torque_nm, &bound_limits), i))
         .collect();
     bounds.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let n_size = ((s.pool + s.references) * SIZE_FACTOR)
         .max(SIZE_MIN)
         .min(bounds.len());
-    let outcomes: Vec<(usize, SizingOutcome)> = bounds[..n_size]
-        .par_iter()
-        .map(|&(_, i)| Ok((i, size_train(sets[i].teeth, p.torque_nm, &limits)?)))
-        .collect::<Result<_>>()?;
-    let mut feasible = Vec::new();
-    let mut dropped = Vec::new();
-    for (i, outcome) in outcomes {
-        match outcome {
-            SizingOutcome::Sized {
-                snapped, mass_kg, ..
-            } => feasible.push((sets[i].clone(), snapped, mass_kg)),
-            SizingOutcome::Infeasible { reason } => dropped.push(Dropped {
-                teeth: sets[i].teeth,
-                reason,
-            }),
+    let size_sets = |kv: [SizingKv; 2]| -> Result<(Vec<Feasible>, Vec<Dropped>)> {
+        let outcomes: Vec<(usize, SizeResult)> = bounds[..n_size]
+            .par_iter()
+            .map(|&(_, i)| {
+                let set = &sets[i];
+                Ok((
+                    i,
+                    match base.rating {
+                        Some(_) => size_rated(base, set, &limits, kv)?,
+                        None => match size_train(set.teeth, p.torque_nm, &limits)? {
+                            SizingOutcome::Sized {
+                                snapped, mass_kg, ..
+                            } => Ok((snapped, mass_kg)),
+                            SizingOutcome::Infeasible { reason } => Err(reason),
+                        },
+                    },
+                ))
+            })
+            .collect::<Result<_>>()?;
+        let mut feasible = Vec::new();
+        let mut dropped = Vec::new();
+        for (i, outcome) in outcomes {
+            match outcome {
+                Ok((snapped, mass_kg)) => feasible.push((sets[i].clone(), snapped, mass_kg)),
+                Err(reason) => dropped.push(Dropped {
+                    teeth: sets[i].teeth,
+                    reason,
+                }),
+            }
         }
-    }
+        feasible.sort_by(|a, b| a.2.total_cmp(&b.2).then(a.0.teeth.cmp(&b.0.teeth)));
+        Ok((feasible, dropped))
+    };
+    let (feasible, mut dropped) = size_sets([SizingKv::Iso; 2])?;
     let t2 = std::time::Instant::now();
-    feasible.sort_by(|a, b| a.2.total_cmp(&b.2).then(a.0.teeth.cmp(&b.0.teeth)));
     let settings = settings_from(&base.numerics);
     let threshold = base.advisor.threshold;
-    let chosen: Vec<&(ToothSet, [StageSize; 2], f64)> = feasible
-        .iter()
-        .filter(|f| f.0.phasing_range >= threshold)
-        .take(s.pool)
-        .chain(
-            feasible
-                .iter()
-                .filter(|f| f.0.phasing_range < threshold)
-                .take(s.references),
-        )
-        .collect();
+    let choose = |feasible: &[Feasible], skip: &[[u32; 4]]| -> Vec<Feasible> {
+        let fresh = |f: &&Feasible| !skip.contains(&f.0.teeth);
+        feasible
+            .iter()
+            .filter(fresh)
+            .filter(|f| f.0.phasing_range >= threshold)
+            .take(s.pool)
+            .chain(
+                feasible
+                    .iter()
+                    .filter(fresh)
+                    .filter(|f| f.0.phasing_range < threshold)
+                    .take(s.references),
+            )
+            .cloned()
+            .collect()
+    };
     // Candidates in parallel (each check is parallel inside too); collected
     // in input order.
-    let mut candidates: Vec<Candidate> = chosen
-        .par_iter()
-        .map(|&(set, sizes, mass)| -> Result<Candidate> {
-            let design = candidate_design(base, set, sizes)?;
-            let train = train_from_design(&design)?;
-            let check = if set.phasing_range >= base.advisor.threshold {
-                check_design(&design, &train, &settings, progress)?
-            } else {
-                screen(&design, &train, &settings, progress)?
-            };
-            let sc = train.physical.as_ref().expect("physical candidate");
-            let matters = check.matters;
-            Ok(Candidate {
-                rank: 0,
-                teeth: set.teeth,
-                ratio: set.ratio,
-                ratio_error: set.ratio_error,
-                phasing_range: set.phasing_range,
-                rule_matters: check.rule_matters,
-                phasing_matters: matters,
-                matters,
-                spread_pct: check.spread_pct,
-                optimal_phi2: check.optimal_phi2,
-                worst_phi2: check.worst_phi2,
-                mounting_angle_deg: check.mounting_angle_deg,
-                reduction_vs_worst_pct: check.reduction_vs_worst_pct,
-                reduction_vs_zero_pct: check.reduction_vs_zero_pct,
-                uncertainty_pp: check.uncertainty_pp,
-                tolerance_loss_pct: check.tolerance_loss_pct,
-                decision: check.decision.clone(),
-                objective: check.objective.clone(),
-                rating: check.rating.clone(),
-                vibration_m_s: check.mounting_objective * sc.b_n_m * sc.w_n_rad_s,
-                module_mm: [sizes[0].module_mm, sizes[1].module_mm],
-                face_width_mm: [sizes[0].face_width_mm, sizes[1].face_width_mm],
-                centre_distance_mm: [sizes[0].centre_distance_mm, sizes[1].centre_distance_mm],
-                profile_shift: set.profile_shift,
-                hunting: set.hunting,
-                contact_ratio: set.contact_ratio,
-                mass_kg: *mass,
-                reference: set.phasing_range < threshold,
-                stages: sizes.clone(),
-                design,
-                check,
+    let analyse = |chosen: &[Feasible]| -> Result<Vec<Candidate>> {
+        chosen
+            .par_iter()
+            .map(|(set, sizes, mass)| -> Result<Candidate> {
+                let full_check = |design: &Design, train: &GearTrain| {
+                    if set.phasing_range >= base.advisor.threshold {
+                        check_design(design, train, &settings, progress)
+                    } else {
+                        screen(design, train, &settings, progress)
+                    }
+                };
+                let (sizes, mass, design, train, check, sizing_loop) = if base.rating.is_some() {
+                    let l = close_loop(
+                        base,
+                        set,
+                        sizes,
+                        *mass,
+                        &limits,
+                        &settings,
+                        &full_check,
+                        progress,
+                    )?;
+                    (
+                        l.sizes,
+                        l.mass_kg,
+                        l.design,
+                        l.train,
+                        l.check,
+                        Some(l.summary),
+                    )
+                } else {
+                    let design = candidate_design(base, set, sizes)?;
+                    let train = train_from_design(&design)?;
+                    let check = full_check(&design, &train)?;
+                    (sizes.clone(), *mass, design, train, check, None)
+                };
+                let sizes = &sizes;
+                let sc = train.physical.as_ref().expect("physical candidate");
+                let matters = check.matters;
+                Ok(Candidate {
+                    rank: 0,
+                    teeth: set.teeth,
+                    ratio: set.ratio,
+                    ratio_error: set.ratio_error,
+                    phasing_range: set.phasing_range,
+                    rule_matters: check.rule_matters,
+                    phasing_matters: matters,
+                    matters,
+                    spread_pct: check.spread_pct,
+                    optimal_phi2: check.optimal_phi2,
+                    worst_phi2: check.worst_phi2,
+                    mounting_angle_deg: check.mounting_angle_deg,
+                    reduction_vs_worst_pct: check.reduction_vs_worst_pct,
+                    reduction_vs_zero_pct: check.reduction_vs_zero_pct,
+                    uncertainty_pp: check.uncertainty_pp,
+                    tolerance_loss_pct: check.tolerance_loss_pct,
+                    decision: check.decision.clone(),
+                    objective: check.objective.clone(),
+                    rating: check.rating.clone(),
+                    sizing_loop,
+                    vibration_m_s: check.mounting_objective * sc.b_n_m * sc.w_n_rad_s,
+                    module_mm: [sizes[0].module_mm, sizes[1].module_mm],
+                    face_width_mm: [sizes[0].face_width_mm, sizes[1].face_width_mm],
+                    centre_distance_mm: [sizes[0].centre_distance_mm, sizes[1].centre_distance_mm],
+                    profile_shift: set.profile_shift,
+                    hunting: set.hunting,
+                    contact_ratio: set.contact_ratio,
+                    mass_kg: mass,
+                    reference: set.phasing_range < threshold,
+                    stages: sizes.clone(),
+                    design,
+                    check,
+                })
             })
-        })
-        .collect::<Result<_>>()?;
+            .collect::<Result<_>>()
+    };
+    let chosen = choose(&feasible, &[]);
+    let mut candidates = analyse(&chosen)?;
+    let mut selections = vec![Selection {
+        k_v: None,
+        feasible: feasible.len(),
+        analysed: chosen.len(),
+        passing: candidates.iter().filter(|c| !fails(c)).count(),
+        examples: Vec::new(),
+    }];
+    // No set sized with ISO's K_v passes with the model's: size every set
+    // again with the largest K_v the dynamics found, and analyse the
+    // lightest of those that were not analysed yet.
+    if base.rating.is_some() && !candidates.is_empty() && candidates.iter().all(fails) {
+        let kv: [SizingKv; 2] = std::array::from_fn(|st| {
+            let (k_v, at_rpm) = candidates
+                .iter()
+                .map(|c| {
+                    (
+                        c.check.loads.dynamic_factor[st],
+                        c.check.loads.dynamic_factor_at[st],
+                    )
+                })
+                .fold((1.0, 0.0), |a, x| if x.0 > a.0 { x } else { a });
+            SizingKv::Model { k_v, at_rpm }
+        });
+        let (feasible2, dropped2) = size_sets(kv)?;
+        let seen: Vec<[u32; 4]> = candidates.iter().map(|c| c.teeth).collect();
+        let chosen2 = choose(&feasible2, &seen);
+        let more = analyse(&chosen2)?;
+        selections.push(Selection {
+            k_v: Some(kv_values(&kv)),
+            feasible: feasible2.len(),
+            analysed: chosen2.len(),
+            passing: more.iter().filter(|c| !fails(c)).count(),
+            examples: dropped2
+                .iter()
+                .take(3)
+                .map(|d| format!("{:?}: {}", d.teeth, d.reason))
+                .collect(),
+        });
+        candidates.extend(more);
+    }
+    // Sets that pass their rating with the model's K_v rank before those
+    // that do not; then vibration, mass, ratio error, teeth.
     candidates.sort_by(|a, b| {
-        a.vibration_m_s
-            .total_cmp(&b.vibration_m_s)
+        fails(a)
+            .cmp(&fails(b))
+            .then(a.vibration_m_s.total_cmp(&b.vibration_m_s))
             .then(a.mass_kg.total_cmp(&b.mass_kg))
             .then(a.ratio_error.abs().total_cmp(&b.ratio_error.abs()))
             .then(a.teeth.cmp(&b.teeth))
     });
     if base.advisor.prefer_hunting {
+        // Failing sets carry an infinite vibration key, so a hunting set
+        // never moves across the pass/fail boundary.
         let keys: Vec<(f64, f64, bool)> = candidates
             .iter()
-            .map(|c| (c.vibration_m_s, c.mass_kg, c.hunting[0] && c.hunting[1]))
+            .map(|c| {
+                let v = if fails(c) {
+                    f64::INFINITY
+                } else {
+                    c.vibration_m_s
+                };
+                (v, c.mass_kg, c.hunting[0] && c.hunting[1])
+            })
             .collect();
         let order = hunting_first(&keys, base.advisor.tie_tolerance_pct / 100.0);
         let mut slots: Vec<Option<Candidate>> = candidates.into_iter().map(Some).collect();
@@ -413,6 +827,7 @@ pub fn recommend(
         dropped,
         dropped_count,
         candidates,
+        selections,
         timing_s: [
             (t1 - t0).as_secs_f64(),
             (t2 - t1).as_secs_f64(),

@@ -247,12 +247,64 @@ pub fn form_stress_factor(teeth: f64) -> f64 {
     3.4 + 13.2 / teeth
 }
 
-/// Names of the three stress limits, in the order of [`Stage::required_m2b`].
-const STRESS_NAMES: [&str; 3] = [
+/// Names of the four stress limits, in the order of [`Stage::required_m2b`]
+/// (the simplified model has one contact stress for both gears).
+const STRESS_NAMES: [&str; 4] = [
     "bending stress (pinion)",
     "bending stress (wheel)",
     "contact stress",
+    "contact stress",
 ];
+
+/// Names of the four stress limits of the rated model (ISO 6336).
+const RATED_STRESS_NAMES: [&str; 4] = [
+    "bending stress sigma_F (pinion)",
+    "bending stress sigma_F (wheel)",
+    "contact stress sigma_H (pinion)",
+    "contact stress sigma_H (wheel)",
+];
+
+/// Stresses of one stage at a trial geometry from a load-capacity rating
+/// (ISO 6336, [`crate::design::rate::SizingRater`]), with the permissible
+/// values that the minimum safety factors give. Index 0 pinion, 1 wheel.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RatedStresses {
+    /// Root stress `sigma_F`, MPa.
+    pub bending_mpa: [f64; 2],
+    /// Permissible root stress `sigma_FP = sigma_Flim Y_ST ... / S_Fmin`, MPa.
+    pub bending_permissible_mpa: [f64; 2],
+    /// Contact stress `sigma_H` (with `Z_B`, `Z_D`), MPa.
+    pub contact_mpa: [f64; 2],
+    /// Permissible contact stress `sigma_HP = sigma_Hlim ... / S_Hmin`, MPa.
+    pub contact_permissible_mpa: [f64; 2],
+}
+
+impl RatedStresses {
+    /// Every stress within its permissible value (relative tolerance `tol`).
+    pub fn pass(&self, tol: f64) -> bool {
+        (0..2).all(|i| {
+            self.bending_mpa[i] <= self.bending_permissible_mpa[i] * (1.0 + tol)
+                && self.contact_mpa[i] <= self.contact_permissible_mpa[i] * (1.0 + tol)
+        })
+    }
+}
+
+/// How a [`Stage`] computes its stresses from `(m, b)`.
+#[derive(Debug, Clone, Copy)]
+enum StressModel {
+    /// The simplified formulas of the module docs with `[limits]`.
+    Simplified,
+    /// Rated stresses frozen at a reference geometry: every rating factor
+    /// is held, so `sigma_F,i = bending[i] / (m^2 b)` (MPa mm^3) and
+    /// `sigma_H,i = sqrt(contact[i] / (m^2 b))` (MPa^2 mm^3), against
+    /// `permissible` `[sigma_FP pinion, sigma_FP wheel, sigma_HP pinion,
+    /// sigma_HP wheel]`, MPa.
+    Frozen {
+        bending: [f64; 2],
+        contact: [f64; 2],
+        permissible: [f64; 4],
+    },
+}
 
 /// One stage's loads and constants; lengths mm, torque N mm.
 #[derive(Debug, Clone)]
@@ -262,8 +314,10 @@ struct Stage {
     pinion_teeth: f64,
     wheel_teeth: f64,
     pinion_torque_nmm: f64,
-    /// `Z_E Z_H Z_eps`, sqrt(MPa).
+    /// `Z_E Z_H Z_eps`, sqrt(MPa) (simplified model).
     contact_factor: f64,
+    /// Stress formulas.
+    model: StressModel,
 }
 
 impl Stage {
@@ -284,7 +338,61 @@ impl Stage {
             contact_factor: elasticity_factor(l.youngs_modulus_mpa, l.poisson)
                 * zone_factor(l.pressure_angle_deg)
                 * contact_ratio_factor(eps),
+            model: StressModel::Simplified,
         })
+    }
+
+    /// Freeze the rated stresses `r` found at `(m, b)` into the model.
+    fn freeze(&mut self, m: f64, b: f64, r: &RatedStresses) {
+        let m2b = m * m * b;
+        self.model = StressModel::Frozen {
+            bending: r.bending_mpa.map(|s| s * m2b),
+            contact: r.contact_mpa.map(|s| s * s * m2b),
+            permissible: [
+                r.bending_permissible_mpa[0],
+                r.bending_permissible_mpa[1],
+                r.contact_permissible_mpa[0],
+                r.contact_permissible_mpa[1],
+            ],
+        };
+    }
+
+    /// Names of the limits of [`Stage::required_m2b`].
+    fn stress_names(&self) -> &'static [&'static str; 4] {
+        match self.model {
+            StressModel::Simplified => &STRESS_NAMES,
+            StressModel::Frozen { .. } => &RATED_STRESS_NAMES,
+        }
+    }
+
+    /// Permissible values `[bending pinion, bending wheel, contact pinion,
+    /// contact wheel]`, MPa, with the design-file key they come from.
+    fn permissible(&self, l: &SizingLimits) -> ([f64; 4], [&'static str; 4]) {
+        match self.model {
+            StressModel::Simplified => (
+                [
+                    l.allowable_bending_mpa,
+                    l.allowable_bending_mpa,
+                    l.allowable_contact_mpa,
+                    l.allowable_contact_mpa,
+                ],
+                [
+                    "allowable_bending_mpa",
+                    "allowable_bending_mpa",
+                    "allowable_contact_mpa",
+                    "allowable_contact_mpa",
+                ],
+            ),
+            StressModel::Frozen { permissible, .. } => (
+                permissible,
+                [
+                    "sigma_FP (pinion)",
+                    "sigma_FP (wheel)",
+                    "sigma_HP (pinion)",
+                    "sigma_HP (wheel)",
+                ],
+            ),
+        }
     }
 
     /// `F_t = 2 T / (m z_p)`, N.
@@ -294,18 +402,36 @@ impl Stage {
 
     /// `[pinion, wheel]` root stress, MPa.
     fn bending_stress_mpa(&self, l: &SizingLimits, m: f64, b: f64) -> [f64; 2] {
-        let s = l.load_factor * self.tangential_load_n(m) / (b * m);
-        [
-            s * form_stress_factor(self.pinion_teeth),
-            s * form_stress_factor(self.wheel_teeth),
-        ]
+        match self.model {
+            StressModel::Simplified => {
+                let s = l.load_factor * self.tangential_load_n(m) / (b * m);
+                [
+                    s * form_stress_factor(self.pinion_teeth),
+                    s * form_stress_factor(self.wheel_teeth),
+                ]
+            }
+            StressModel::Frozen { bending, .. } => bending.map(|c| c / (m * m * b)),
+        }
     }
 
+    /// `[pinion, wheel]` contact stress, MPa (equal in the simplified model).
+    fn contact_stresses_mpa(&self, l: &SizingLimits, m: f64, b: f64) -> [f64; 2] {
+        match self.model {
+            StressModel::Simplified => {
+                let u = self.wheel_teeth / self.pinion_teeth;
+                let d = m * self.pinion_teeth;
+                let s = self.contact_factor
+                    * (l.load_factor * self.tangential_load_n(m) / (d * b) * (u + 1.0) / u).sqrt();
+                [s, s]
+            }
+            StressModel::Frozen { contact, .. } => contact.map(|c| (c / (m * m * b)).sqrt()),
+        }
+    }
+
+    /// The larger contact stress of the pair, MPa.
     fn contact_stress_mpa(&self, l: &SizingLimits, m: f64, b: f64) -> f64 {
-        let u = self.wheel_teeth / self.pinion_teeth;
-        let d = m * self.pinion_teeth;
-        self.contact_factor
-            * (l.load_factor * self.tangential_load_n(m) / (d * b) * (u + 1.0) / u).sqrt()
+        let [p, w] = self.contact_stresses_mpa(l, m, b);
+        p.max(w)
     }
 
     fn centre_distance_mm(&self, m: f64) -> f64 {
@@ -322,22 +448,43 @@ impl Stage {
         l.density_kg_m3 * PI / 4.0 * b * m * m * zz * 1e-9
     }
 
-    /// Lower bounds on `m^2 b` (mm^3) from the three stress limits
-    /// ([`STRESS_NAMES`] order): the stresses solved for `m^2 b`.
-    fn required_m2b(&self, l: &SizingLimits) -> [f64; 3] {
-        let kt2 = 2.0 * l.load_factor * self.pinion_torque_nmm;
-        let bend = |z| kt2 * form_stress_factor(z) / (self.pinion_teeth * l.allowable_bending_mpa);
-        let u = self.wheel_teeth / self.pinion_teeth;
-        let contact = kt2 * (u + 1.0) / u * (self.contact_factor / l.allowable_contact_mpa).powi(2)
-            / self.pinion_teeth.powi(2);
-        [bend(self.pinion_teeth), bend(self.wheel_teeth), contact]
+    /// Lower bounds on `m^2 b` (mm^3) from the four stress limits
+    /// ([`Stage::stress_names`] order): the stresses solved for `m^2 b`.
+    fn required_m2b(&self, l: &SizingLimits) -> [f64; 4] {
+        match self.model {
+            StressModel::Simplified => {
+                let kt2 = 2.0 * l.load_factor * self.pinion_torque_nmm;
+                let bend =
+                    |z| kt2 * form_stress_factor(z) / (self.pinion_teeth * l.allowable_bending_mpa);
+                let u = self.wheel_teeth / self.pinion_teeth;
+                let contact = kt2 * (u + 1.0) / u
+                    * (self.contact_factor / l.allowable_contact_mpa).powi(2)
+                    / self.pinion_teeth.powi(2);
+                [
+                    bend(self.pinion_teeth),
+                    bend(self.wheel_teeth),
+                    contact,
+                    contact,
+                ]
+            }
+            StressModel::Frozen {
+                bending,
+                contact,
+                permissible: p,
+            } => [
+                bending[0] / p[0],
+                bending[1] / p[1],
+                contact[0] / (p[2] * p[2]),
+                contact[1] / (p[3] * p[3]),
+            ],
+        }
     }
 
     /// The largest of [`Stage::required_m2b`] and the name of its limit.
     fn binding_stress(&self, l: &SizingLimits) -> (f64, &'static str) {
         let c = self.required_m2b(l);
-        let k = (0..3).fold(0, |k, i| if c[i] > c[k] { i } else { k });
-        (c[k], STRESS_NAMES[k])
+        let k = (0..4).fold(0, |k, i| if c[i] > c[k] { i } else { k });
+        (c[k], self.stress_names()[k])
     }
 
     fn evaluate(&self, l: &SizingLimits, m: f64, b: f64) -> StageSize {
@@ -358,22 +505,24 @@ impl Stage {
         let above = |v: f64, max: f64| v > max * (1.0 + tol);
         let below = |v: f64, min: f64| v < min * (1.0 - tol);
         let s = self.index;
-        for (k, sigma) in size.bending_stress_mpa.iter().enumerate() {
-            if above(*sigma, l.allowable_bending_mpa) {
+        let contact = self.contact_stresses_mpa(l, m, b);
+        let stresses = [
+            size.bending_stress_mpa[0],
+            size.bending_stress_mpa[1],
+            contact[0],
+            contact[1],
+        ];
+        let (allowed, keys) = self.permissible(l);
+        for k in 0..4 {
+            if above(stresses[k], allowed[k]) {
                 return Some(format!(
-                    "stage {s}: {} {} MPa above allowable_bending_mpa {}",
-                    STRESS_NAMES[k],
-                    fmt(*sigma),
-                    l.allowable_bending_mpa
+                    "stage {s}: {} {} MPa above {} {}",
+                    self.stress_names()[k],
+                    fmt(stresses[k]),
+                    keys[k],
+                    fmt(allowed[k])
                 ));
             }
-        }
-        if above(size.contact_stress_mpa, l.allowable_contact_mpa) {
-            return Some(format!(
-                "stage {s}: contact stress {} MPa above allowable_contact_mpa {}",
-                fmt(size.contact_stress_mpa),
-                l.allowable_contact_mpa
-            ));
         }
         let (lo, hi) = l.face_width_to_module;
         if below(b / m, lo) || above(b / m, hi) {
@@ -685,6 +834,207 @@ pub fn size_train(
     })
 }
 
+/// Largest number of rating fixed-point iterations per stage in
+/// [`size_train_rated`].
+pub const MAX_RATING_ITERATIONS: usize = 12;
+
+/// How the rated sizing of one stage settled.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RatedStage {
+    /// Continuous optimum with the factors of the final geometry.
+    pub continuous: StageSize,
+    /// The snapped design.
+    pub snapped: StageSize,
+    /// The rated stresses of the snapped design (its own factors).
+    pub stresses: RatedStresses,
+    /// Fixed-point iterations (ratings of trial geometries).
+    pub iterations: usize,
+}
+
+/// One stage sized with a rating: the fixed point "rate at a geometry, size
+/// with those factors, snap" (see [`size_train_rated`]). `Err` holds the
+/// infeasibility reason.
+fn size_stage_rated<F>(
+    stage: &mut Stage,
+    l: &SizingLimits,
+    rate: &F,
+) -> Result<std::result::Result<RatedStage, String>>
+where
+    F: Fn(usize, f64, f64) -> Result<RatedStresses>,
+{
+    let s = stage.index;
+    // Start in the middle of the allowed ranges; the factors depend only
+    // weakly on the size, so the second rating is already close.
+    let (m_min, m_max) = l.module_mm;
+    let (lo, hi) = l.face_width_to_module;
+    let mut m = (m_min * m_max).sqrt();
+    let mut b = ((lo * hi).sqrt() * m).clamp(l.face_width_mm.0, l.face_width_mm.1);
+    // Geometries rated so far: (m, b, stresses, came from a snapping).
+    let mut seen: Vec<(f64, f64, RatedStresses, bool)> = Vec::new();
+    let mut snapped_here = false;
+    let mut last_reason = String::new();
+    for it in 1..=MAX_RATING_ITERATIONS {
+        let r = rate(s - 1, m, b)?;
+        stage.freeze(m, b, &r);
+        seen.push((m, b, r, snapped_here));
+        match size_stage(stage, l) {
+            Err(reason) => {
+                // The factors at this trial geometry make the stage
+                // infeasible; trial geometries are only starting points,
+                // so a reason is final once it comes from a snapped design.
+                last_reason = reason;
+                if it > 1 {
+                    break;
+                }
+                // From the start point: retry from the largest allowed size.
+                let top = m_max.min(
+                    l.centre_distance_max_mm
+                        .map_or(f64::INFINITY, |a| stage.module_at_centre_distance(a)),
+                );
+                let (nm, nb) = (top, (hi * top).min(l.face_width_mm.1));
+                if (nm, nb) == (m, b) {
+                    break;
+                }
+                (m, b) = (nm, nb);
+                snapped_here = false;
+            }
+            Ok((continuous, snapped)) => {
+                let (sm, sb) = (snapped.module_mm, snapped.face_width_mm);
+                if sm == m && sb == b {
+                    return Ok(Ok(RatedStage {
+                        continuous,
+                        snapped,
+                        stresses: r,
+                        iterations: it,
+                    }));
+                }
+                if seen.iter().any(|g| g.0 == sm && g.1 == sb) {
+                    // A cycle: the lightest rated geometry that passes its
+                    // own rating is the answer.
+                    break;
+                }
+                (m, b) = (sm, sb);
+                snapped_here = true;
+            }
+        }
+    }
+    // Not settled: take the lightest trial geometry that passes its own
+    // rating and the other limits.
+    let mut best: Option<RatedStage> = None;
+    for (m, b, r, from_snap) in &seen {
+        if !from_snap || !r.pass(SNAPPED_TOL) {
+            continue;
+        }
+        stage.freeze(*m, *b, r);
+        let size = stage.evaluate(l, *m, *b);
+        if stage.violation(l, &size, SNAPPED_TOL).is_some() {
+            continue;
+        }
+        if best
+            .as_ref()
+            .is_none_or(|x| size.mass_kg < x.snapped.mass_kg)
+        {
+            best = Some(RatedStage {
+                continuous: size.clone(),
+                snapped: size,
+                stresses: *r,
+                iterations: seen.len(),
+            });
+        }
+    }
+    Ok(match best {
+        Some(b) => Ok(b),
+        None if !last_reason.is_empty() => Err(format!("{last_reason} (ISO 6336 rating)")),
+        None => Err(format!(
+            "stage {s}: the ISO 6336 factors did not settle in {MAX_RATING_ITERATIONS} sizings \
+             and no rated geometry passes"
+        )),
+    })
+}
+
+/// Result of [`size_train_rated`].
+// Returned once per call, never stored in bulk (as `SizingOutcome`).
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum RatedOutcome {
+    /// Both stages sized and passing their rating.
+    Sized {
+        /// Per stage.
+        stages: [RatedStage; 2],
+        /// Total mass of the four gears, kg.
+        mass_kg: f64,
+    },
+    /// No design satisfies the limits; the reason names the stage and the
+    /// binding limit.
+    Infeasible {
+        /// E.g. `stage 2: bending stress sigma_F (pinion) needs b >= ...`.
+        reason: String,
+    },
+}
+
+/// [`size_train`] with the stresses of a load-capacity rating instead of
+/// the simplified formulas and `[limits]` allowables: `rate(stage, m, b)`
+/// (stage 0 or 1, module and face width in mm) returns the rated stresses
+/// and their permissible values at that geometry.
+///
+/// Every rating factor (form factors, `Z_B`, `K_Halpha`, ...) is held at
+/// a trial geometry, which makes the stresses monomials in `(m, b)` again:
+/// `sigma_F ~ 1 / (m^2 b)`, `sigma_H ~ 1 / sqrt(m^2 b)`. The linear program
+/// and the snapping of the module docs then give the next geometry, which is
+/// rated in turn, until the snapped geometry repeats (its own rating then
+/// passes by construction). A cycle or [`MAX_RATING_ITERATIONS`] without a
+/// repeat ends with the lightest rated geometry that passes its own rating.
+/// The ranges, the ratio `b / m` and the centre distances are as in
+/// [`size_train`]; `allowable_*_mpa` and `load_factor` are not used.
+pub fn size_train_rated<F>(
+    teeth: [u32; 4],
+    input_torque_nm: f64,
+    limits: &SizingLimits,
+    rate: F,
+) -> Result<RatedOutcome>
+where
+    F: Fn(usize, f64, f64) -> Result<RatedStresses>,
+{
+    limits.check()?;
+    check_positive("input_torque_nm", input_torque_nm)?;
+    for (i, &z) in teeth.iter().enumerate() {
+        if z < 5 {
+            return Err(Error::invalid(format!("teeth[{i}]"), z, "an integer >= 5"));
+        }
+    }
+    let [z1, z2, z3, z4] = teeth;
+    let t1 = input_torque_nm * 1e3;
+    let mut stages = [
+        Stage::new(1, z1, z2, t1, limits)?,
+        Stage::new(2, z3, z4, t1 * f64::from(z2) / f64::from(z1), limits)?,
+    ];
+    let mut sized = Vec::with_capacity(2);
+    for stage in &mut stages {
+        match size_stage_rated(stage, limits, &rate)? {
+            Ok(r) => sized.push(r),
+            Err(reason) => return Ok(RatedOutcome::Infeasible { reason }),
+        }
+    }
+    let s2 = sized.pop().expect("two stages");
+    let s1 = sized.pop().expect("two stages");
+    if let Some(sum_max) = limits.centre_distance_sum_max_mm {
+        let sum = s1.snapped.centre_distance_mm + s2.snapped.centre_distance_mm;
+        if sum > sum_max * (1.0 + SNAPPED_TOL) {
+            return Ok(RatedOutcome::Infeasible {
+                reason: format!(
+                    "envelope: a1 + a2 = {} mm above centre_distance_sum_max_mm {sum_max}",
+                    fmt(sum)
+                ),
+            });
+        }
+    }
+    let mass_kg = s1.snapped.mass_kg + s2.snapped.mass_kg;
+    Ok(RatedOutcome::Sized {
+        stages: [s1, s2],
+        mass_kg,
+    })
+}
+
 /// `x` to 4 significant digits, trailing zeros dropped.
 fn fmt(x: f64) -> String {
     if !x.is_finite() || x == 0.0 {
@@ -988,6 +1338,120 @@ mod tests {
         assert_eq!(fmt(212.345), "212.3");
         assert_eq!(fmt(20.0), "20");
         assert_eq!(fmt(2.39312), "2.393");
+    }
+
+    /// The simplified stresses of the module docs written out as a rating
+    /// (independently of `Stage`): `K` may depend on the module.
+    fn simplified_rating(
+        l: &SizingLimits,
+        k: impl Fn(f64) -> f64,
+    ) -> impl Fn(usize, f64, f64) -> Result<RatedStresses> {
+        let ze = elasticity_factor(l.youngs_modulus_mpa, l.poisson);
+        let zh = zone_factor(l.pressure_angle_deg);
+        let (fb, fc) = (l.allowable_bending_mpa, l.allowable_contact_mpa);
+        move |s, m, b| {
+            let (zp, zw, t) = if s == 0 {
+                (21.0, 40.0, 100e3)
+            } else {
+                (20.0, 27.0, 100e3 * 40.0 / 21.0)
+            };
+            let eps = Mesh::new(
+                Gear::new(zp as u32, 1.0, 20.0, 0.0)?,
+                Gear::new(zw as u32, 1.0, 20.0, 0.0)?,
+            )?
+            .contact_ratio;
+            let ft = 2.0 * t / (m * zp);
+            let u = zw / zp;
+            let sh = ze
+                * zh
+                * contact_ratio_factor(eps)
+                * (k(m) * ft / (m * zp * b) * (u + 1.0) / u).sqrt();
+            Ok(RatedStresses {
+                bending_mpa: [zp, zw].map(|z| k(m) * ft / (b * m) * form_stress_factor(z)),
+                bending_permissible_mpa: [fb, fb],
+                contact_mpa: [sh, sh],
+                contact_permissible_mpa: [fc, fc],
+            })
+        }
+    }
+
+    fn rated(l: &SizingLimits, k: impl Fn(f64) -> f64) -> [RatedStage; 2] {
+        match size_train_rated(TEETH, 100.0, l, simplified_rating(l, k)).unwrap() {
+            RatedOutcome::Sized { stages, mass_kg } => {
+                assert_relative_eq!(
+                    mass_kg,
+                    stages[0].snapped.mass_kg + stages[1].snapped.mass_kg
+                );
+                stages
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn rated_sizing_with_constant_factors_is_the_simplified_sizing() {
+        // Constant factors: the first rated geometry fixes the stresses
+        // exactly, so the fixed point is reached at the second rating and
+        // equals the simplified sizing (module, width, stresses).
+        let l = SizingLimits::default();
+        let (_, snapped, _) = sized(TEETH, 100.0, &l);
+        let r = rated(&l, |_| l.load_factor);
+        #[allow(clippy::needless_range_loop)]
+        for s in 0..2 {
+            assert_eq!(r[s].snapped.module_mm, snapped[s].module_mm);
+            assert_eq!(r[s].snapped.face_width_mm, snapped[s].face_width_mm);
+            assert_relative_eq!(
+                r[s].snapped.bending_stress_mpa[0],
+                snapped[s].bending_stress_mpa[0],
+                max_relative = 1e-9
+            );
+            assert_eq!(r[s].iterations, 2);
+            assert!(r[s].stresses.pass(1e-12));
+        }
+    }
+
+    #[test]
+    fn rated_sizing_settles_where_its_own_rating_passes() {
+        // A load factor growing with the module (as K_v and K_Halpha do):
+        // the fixed point passes with the factor of its own module, and the
+        // next smaller preferred module at the largest allowed width fails.
+        let l = SizingLimits::default();
+        let k = |m: f64| 1.2 + 0.15 * m;
+        let r = rated(&l, k);
+        let rate = simplified_rating(&l, k);
+        for (s, stage) in r.iter().enumerate() {
+            let (m, b) = (stage.snapped.module_mm, stage.snapped.face_width_mm);
+            let own = rate(s, m, b).unwrap();
+            assert_eq!(own, stage.stresses);
+            assert!(own.pass(1e-12), "{own:?}");
+            let smaller = ISO54_MODULES_MM
+                .iter()
+                .rev()
+                .find(|&&x| x < m)
+                .copied()
+                .unwrap();
+            let widest = (l.face_width_to_module.1 * smaller).min(l.face_width_mm.1);
+            assert!(!rate(s, smaller, widest).unwrap().pass(0.0));
+        }
+    }
+
+    #[test]
+    fn rated_sizing_names_the_rated_limit_when_infeasible() {
+        let l = SizingLimits {
+            module_mm: (0.5, 1.0),
+            ..SizingLimits::default()
+        };
+        match size_train_rated(TEETH, 100.0, &l, simplified_rating(&l, |_| 4.0)).unwrap() {
+            RatedOutcome::Infeasible { reason } => {
+                assert!(
+                    reason.starts_with("stage 1: bending stress sigma_F (pinion) needs"),
+                    "{reason}"
+                );
+                assert!(reason.contains("module_mm max"), "{reason}");
+                assert!(reason.ends_with("(ISO 6336 rating)"), "{reason}");
+            }
+            other => panic!("{other:?}"),
+        }
     }
 
     /// Prints the reference case (run with `--nocapture`).

@@ -5,7 +5,7 @@ use super::review::{
     candidate_section, input_hash, inputs_section, objective_words, resonance_section,
 };
 use crate::analysis::sweep::Progress;
-use crate::design::recommend::Recommendation;
+use crate::design::recommend::{Candidate, Recommendation, SizingLoop};
 use crate::error::Result;
 use crate::input::{Design, DesignForm};
 use crate::model::build::{settings_from, train_from_design};
@@ -53,12 +53,13 @@ pub fn recommendation_report(
     let mut md = String::new();
     let mut files = Vec::new();
     let _ = writeln!(md, "# Two-stage reducer recommendation: ratio {ratio}\n");
+    let passes = |c: &Candidate| c.rating.as_ref().is_none_or(|r| r.pass);
     match rec.candidates.first() {
-        Some(c) => {
+        Some(c) if passes(c) => {
             let _ = writeln!(
                 md,
                 "## Decision\n\nChoose rank 1, teeth {}/{}/{}/{} (modules {} / {} mm, face widths {} / {} mm, {} kg): \
-                 the lowest vibration of the {} analysed sets at the mounting a reviewer would use. {}\n",
+                 the lowest vibration of the {} analysed sets{} at the mounting a reviewer would use. {}\n",
                 c.teeth[0],
                 c.teeth[1],
                 c.teeth[2],
@@ -69,7 +70,41 @@ pub fn recommendation_report(
                 f(c.face_width_mm[1], 1),
                 f(c.mass_kg, 2),
                 rec.candidates.len(),
+                if c.rating.is_some() {
+                    " that pass their ISO 6336 rating with the model's dynamic factor"
+                } else {
+                    ""
+                },
                 c.decision
+            );
+        }
+        Some(c) => {
+            let outcome = c.sizing_loop.as_ref().map_or(String::new(), |l| {
+                format!(" Its sizing loop: {}.", l.outcome)
+            });
+            let _ = writeln!(
+                md,
+                "## Decision\n\n**Do not build any of the {} analysed sets: none passes its ISO 6336 rating with the \
+                 dynamic factor the model predicts over the band.** The sizing cannot give these gears enough load \
+                 capacity within the base design's [limits]. Rank 1, teeth {}/{}/{}/{} (modules {} / {} mm, face widths \
+                 {} / {} mm, {} kg), fails: {}.{outcome} What would change it: larger limits (face width, centre \
+                 distance, module), lower transmission error (accuracy grade, profile modification), more damping, or \
+                 a speed band clear of the resonances listed below; the loop of every candidate is in the table and its \
+                 section.\n",
+                rec.candidates.len(),
+                c.teeth[0],
+                c.teeth[1],
+                c.teeth[2],
+                c.teeth[3],
+                c.module_mm[0],
+                c.module_mm[1],
+                f(c.face_width_mm[0], 1),
+                f(c.face_width_mm[1], 1),
+                f(c.mass_kg, 2),
+                c.rating
+                    .as_ref()
+                    .map(|r| r.flags.join("; "))
+                    .unwrap_or_default(),
             );
         }
         None => {
@@ -111,6 +146,24 @@ pub fn recommendation_report(
             base.limits
                 .centre_distance_max_mm
                 .map_or("unlimited".into(), |v| format!("<= {v} mm")),
+        );
+    }
+    if let Some(r) = &base.rating {
+        let _ = writeln!(
+            md,
+            "Sizing with the ISO 6336 rating (method B; the [limits] allowables and load factor are not used): \
+             sigma_Hlim {:?} MPa, sigma_Flim {:?} MPa, K_A = {}, K_Hbeta = {}, S_Hmin = {}, S_Fmin = {}. Each set is \
+             sized first with the largest ISO 6336-1 method B K_v over the band; the analysed sets then go through \
+             the sizing loop: the dynamic model's largest dynamic factor over the band (both sweeps, at the optimum \
+             phasing) replaces K_v, the set is re-sized, and so on until the geometry passes its rating with its own \
+             model K_v (K_v is never lowered, so the geometry only grows).{}\n",
+            r.sigma_hlim_mpa,
+            r.sigma_flim_mpa,
+            r.application_factor,
+            r.face_load_factor,
+            r.s_hmin,
+            r.s_fmin,
+            selections_words(rec)
         );
     }
     let _ = writeln!(
@@ -162,12 +215,12 @@ pub fn recommendation_report(
     }
     let _ = writeln!(
         md,
-        "## Ranked candidates\n\n| rank | teeth | ratio (error) | modules (mm) | face widths (mm) | centre distances (mm) | Phi_2 | phasing matters? | optimal phi_2 | mounting angle | vs worst | tolerance loss | vibration (mm/s) | mass (kg) | ISO 6336 with the model's K_v |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "## Ranked candidates\n\n| rank | teeth | ratio (error) | modules (mm) | face widths (mm) | centre distances (mm) | Phi_2 | phasing matters? | optimal phi_2 | mounting angle | vs worst | tolerance loss | vibration (mm/s) | mass (kg) | ISO 6336 with the model's K_v | sizing loop |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for c in &rec.candidates {
         let _ = writeln!(
             md,
-            "| {}{} | {}/{}/{}/{} | {} ({:+.3} %) | {} / {} | {} / {} | {} / {} | {} | {} | {} | {} | {} +/- {} % | {} | {} | {} | {} |",
+            "| {}{} | {}/{}/{}/{} | {} ({:+.3} %) | {} / {} | {} / {} | {} / {} | {} | {} | {} | {} | {} +/- {} % | {} | {} | {} | {} | {} |",
             c.rank,
             if c.reference { " *ref*" } else { "" },
             c.teeth[0],
@@ -198,8 +251,18 @@ pub fn recommendation_report(
             f(c.mass_kg, 3),
             match &c.rating {
                 None => "-".to_string(),
-                Some(r) if r.flags.is_empty() => "pass".to_string(),
-                Some(r) => format!("**{}**", r.flags.join("; ")),
+                Some(r) if r.pass && r.flags.is_empty() => "pass".to_string(),
+                Some(r) if r.pass => format!("pass; {}", r.flags.join("; ")),
+                Some(r) => format!("**FAIL**: {}", r.flags.join("; ")),
+            },
+            match &c.sizing_loop {
+                None => "-".to_string(),
+                Some(l) if l.converged => format!(
+                    "converged ({} sizings, {} checks)",
+                    l.steps.len(),
+                    l.full_checks
+                ),
+                Some(l) => format!("**not converged**: {}", l.outcome),
             }
         );
     }
@@ -213,20 +276,26 @@ pub fn recommendation_report(
         files.extend(figs);
         let _ = writeln!(
             md,
-            "## Rank {}: {}/{}/{}/{}\n\nStresses after snapping: stage 1 bending {} / {} MPa, contact {} MPa; \
-             stage 2 bending {} / {} MPa, contact {} MPa. Hunting teeth: stage 1 {}, stage 2 {}. Profile shifts {:?}.\n\n{}\n\
+            "## Rank {}: {}/{}/{}/{}\n\n{}Hunting teeth: stage 1 {}, stage 2 {}. Profile shifts {:?}.\n\n{}\n\
              ### Model of this candidate\n\n{}",
             c.rank,
             c.teeth[0],
             c.teeth[1],
             c.teeth[2],
             c.teeth[3],
-            f(c.stages[0].bending_stress_mpa[0], 1),
-            f(c.stages[0].bending_stress_mpa[1], 1),
-            f(c.stages[0].contact_stress_mpa, 1),
-            f(c.stages[1].bending_stress_mpa[0], 1),
-            f(c.stages[1].bending_stress_mpa[1], 1),
-            f(c.stages[1].contact_stress_mpa, 1),
+            match &c.sizing_loop {
+                Some(l) => loop_section(l),
+                None => format!(
+                    "Stresses after snapping (simplified sizing formulas of [limits]): stage 1 bending {} / {} MPa, \
+                     contact {} MPa; stage 2 bending {} / {} MPa, contact {} MPa. ",
+                    f(c.stages[0].bending_stress_mpa[0], 1),
+                    f(c.stages[0].bending_stress_mpa[1], 1),
+                    f(c.stages[0].contact_stress_mpa, 1),
+                    f(c.stages[1].bending_stress_mpa[0], 1),
+                    f(c.stages[1].bending_stress_mpa[1], 1),
+                    f(c.stages[1].contact_stress_mpa, 1),
+                ),
+            },
             if c.hunting[0] { "yes" } else { "no" },
             if c.hunting[1] { "yes" } else { "no" },
             c.profile_shift,
@@ -247,4 +316,72 @@ pub fn recommendation_report(
         text: md,
     });
     Ok(files)
+}
+
+/// The selections of analysed sets, in words (empty for one selection).
+fn selections_words(rec: &Recommendation) -> String {
+    if rec.selections.len() < 2 {
+        return String::new();
+    }
+    let mut out = String::new();
+    for (i, sel) in rec.selections.iter().enumerate() {
+        let kv = sel.k_v.map_or("ISO 6336-1 method B K_v".to_string(), |k| {
+            format!(
+                "the model's largest K_v of the first selection, {} / {}",
+                f(k[0], 2),
+                f(k[1], 2)
+            )
+        });
+        let _ = write!(
+            out,
+            " Selection {}: sized with {kv}, {} sets feasible, {} analysed, {} pass after the loop.",
+            i + 1,
+            sel.feasible,
+            sel.analysed,
+            sel.passing
+        );
+        if !sel.examples.is_empty() {
+            let _ = write!(out, " E.g. {}.", sel.examples.join("; "));
+        }
+    }
+    if rec.selections.len() == 2 {
+        out.push_str(
+            " (No set of the first selection passed, so every sized set was sized again with the model's K_v.)",
+        );
+    }
+    out
+}
+
+/// The sizing loop of one candidate as Markdown.
+fn loop_section(l: &SizingLoop) -> String {
+    let mut md = format!(
+        "**Sizing loop** ({}): {}.\n\n| sizing | K_v stage 1 / 2 | from | modules (mm) | face widths (mm) | mass (kg) |\n|---|---|---|---|---|---|\n",
+        if l.converged {
+            "converged"
+        } else {
+            "not converged"
+        },
+        l.outcome
+    );
+    for (i, st) in l.steps.iter().enumerate() {
+        let source = match st.k_v_source.as_str() {
+            "iso" => "ISO 6336-1 method B, largest over the band",
+            "model" => "dynamic model, full check of the previous geometry",
+            _ => "dynamic model, band at the previous optimum phasing",
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {} / {} | {source} | {} | {} | {} |",
+            i + 1,
+            f(st.k_v[0], 3),
+            f(st.k_v[1], 3),
+            st.module_mm
+                .map_or("no size".into(), |m| format!("{} / {}", m[0], m[1])),
+            st.face_width_mm
+                .map_or("-".into(), |b| format!("{} / {}", f(b[0], 1), f(b[1], 1))),
+            st.mass_kg.map_or("-".into(), |m| f(m, 3)),
+        );
+    }
+    md.push('\n');
+    md
 }

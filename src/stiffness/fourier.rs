@@ -5,9 +5,25 @@ use serde::Serialize;
 use std::f64::consts::PI;
 
 thread_local! {
-    /// FFT plans are reused across the simulations of a thread.
-    static FFT_PLANNER: std::cell::RefCell<rustfft::FftPlanner<f64>> =
-        std::cell::RefCell::new(rustfft::FftPlanner::new());
+    /// Inverse FFT plans per length, reused across the simulations of a
+    /// thread. Each length is planned by a fresh planner: a shared planner
+    /// reuses sub-plans cached for other lengths, so the algorithm (and the
+    /// rounding) for a length would depend on which lengths the thread
+    /// planned before, i.e. on the thread layout.
+    static FFT_PLANS: std::cell::RefCell<
+        std::collections::HashMap<usize, std::sync::Arc<dyn rustfft::Fft<f64>>>,
+    > = std::cell::RefCell::new(std::collections::HashMap::new());
+}
+
+/// The inverse FFT of length `m` (see [`FFT_PLANS`]).
+fn inverse_fft(m: usize) -> std::sync::Arc<dyn rustfft::Fft<f64>> {
+    FFT_PLANS.with(|plans| {
+        plans
+            .borrow_mut()
+            .entry(m)
+            .or_insert_with(|| rustfft::FftPlanner::new().plan_fft_inverse(m))
+            .clone()
+    })
 }
 
 /// Mean-one, 1-periodic shape `g(psi) = 1 + sum_{s=1}^{S} a_s cos(2 pi s psi) + b_s sin(2 pi s psi)`,
@@ -153,7 +169,7 @@ impl FourierShape {
             let (sn, cs) = (-2.0 * PI * (s as f64) * offset).sin_cos();
             bins[s % m] += Complex::new(*a, -*b) * Complex::new(cs, sn);
         }
-        FFT_PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(m).process(&mut bins));
+        inverse_fft(m).process(&mut bins);
         bins.iter().map(|c| 1.0 + c.re).collect()
     }
 
@@ -251,6 +267,43 @@ pub fn rectangular_samples(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Regression (recommend's JSON differed between 1 and 2 threads in the
+    /// 14th digit): the table of one length is bit-identical whatever
+    /// lengths the thread planned before.
+    #[test]
+    fn eval_grid_does_not_depend_on_the_threads_history() {
+        let shape = FourierShape::rectangular(1.64, 1.7, 60).unwrap();
+        let lengths = [
+            1536, 3072, 768, 2304, 4608, 1152, 6144, 960, 3840, 1920, 7680,
+        ];
+        let fresh: Vec<Vec<f64>> = lengths
+            .iter()
+            .map(|&m| {
+                std::thread::spawn(move || {
+                    FourierShape::rectangular(1.64, 1.7, 60)
+                        .unwrap()
+                        .eval_grid(m, 0.3)
+                })
+                .join()
+                .unwrap()
+            })
+            .collect();
+        // One thread, all lengths in turn (each after the others).
+        let mut again: Vec<Vec<f64>> = Vec::new();
+        std::thread::spawn(move || {
+            for &m in lengths.iter().rev() {
+                shape.eval_grid(m, 0.3);
+            }
+            lengths.iter().map(|&m| shape.eval_grid(m, 0.3)).collect()
+        })
+        .join()
+        .map(|v: Vec<Vec<f64>>| again = v)
+        .unwrap();
+        for (a, b) in fresh.iter().zip(&again) {
+            assert!(a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()));
+        }
+    }
 
     #[test]
     fn rectangular_matches_dft_of_exact_wave() {
