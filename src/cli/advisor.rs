@@ -1,12 +1,11 @@
 //! `gearopt enumerate` and `gearopt recommend`.
 
 use super::common::progress_bar;
-use super::output::{json, num};
-use super::report::{command_line, split_md};
-use super::sweep::out_dir;
+use super::output::{errln, json, num, out, outln};
+use super::report::{command_line, out_md, split_md};
 use super::{input_error, write_file};
 use anyhow::{Context, Result};
-use gearopt::design::enumerate::{EnumerateSettings, Rational, ToothSet, enumerate};
+use gearopt::design::enumerate::{EnumerateSettings, MAX_TEETH, Rational, ToothSet, enumerate};
 use gearopt::design::recommend::{RecommendSettings, recommend};
 use gearopt::input::{BUILTIN_EV_REDUCER, load_design_with, parse_design_with};
 use gearopt::report::recommendation::{ReportMeta, recommendation_report};
@@ -17,27 +16,28 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, clap::Args)]
 pub struct EnumArgs {
     /// Target overall ratio I = (z2/z1)(z4/z3), a decimal (kept exact).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     ratio: String,
     /// Relative tolerance on the ratio, a decimal in [0, 1).
-    #[arg(long, default_value = "0.01")]
+    #[arg(long, default_value = "0.01", allow_negative_numbers = true)]
     tolerance: String,
     /// Tooth-count bounds MIN:MAX for every gear.
-    #[arg(long, default_value = "17:150")]
+    #[arg(long, default_value = "17:150", allow_hyphen_values = true)]
     teeth: String,
     /// Bounds MIN:MAX of each stage ratio.
-    #[arg(long, default_value = "1:7")]
+    #[arg(long, default_value = "1:7", allow_hyphen_values = true)]
     stage_ratio: String,
     /// Accept undercut pinions as cut instead of curing them by profile shift.
     #[arg(long)]
     allow_undercut: bool,
     /// Minimum contact ratio of each stage.
-    #[arg(long, default_value_t = 1.2)]
+    #[arg(long, default_value_t = 1.2, allow_negative_numbers = true)]
     min_contact_ratio: f64,
 }
 
-fn pair<T: std::str::FromStr>(flag: &str, s: &str) -> Result<(T, T)> {
-    let bad = || input_error(format!("invalid --{flag} `{s}`: expected MIN:MAX"));
+/// `MIN:MAX` of `--flag`; errors name the flag, the value and `range`.
+fn pair<T: std::str::FromStr>(flag: &str, s: &str, range: &str) -> Result<(T, T)> {
+    let bad = || input_error(format!("invalid --{flag} `{s}`: expected MIN:MAX, {range}"));
     let (a, b) = s.split_once(':').ok_or_else(bad)?;
     Ok((
         a.trim().parse().map_err(|_| bad())?,
@@ -46,15 +46,56 @@ fn pair<T: std::str::FromStr>(flag: &str, s: &str) -> Result<(T, T)> {
 }
 
 impl EnumArgs {
-    /// Checked enumeration settings.
+    /// Checked enumeration settings; errors name the flag, the value and
+    /// the valid range.
     pub fn settings(&self) -> Result<EnumerateSettings> {
-        let mut s = EnumerateSettings::new(Rational::parse_decimal("ratio", &self.ratio)?);
-        s.tolerance = Rational::parse_decimal("tolerance", &self.tolerance)?;
-        s.teeth = pair("teeth", &self.teeth)?;
-        s.stage_ratio = pair("stage-ratio", &self.stage_ratio)?;
+        const DIGITS: &str = "(at most 15 significant digits)";
+        let decimal = |flag: &str, text: &str, range: &str| {
+            Rational::parse_decimal(flag, text).map_err(|_| {
+                input_error(format!(
+                    "invalid --{flag} `{text}`: expected {range} {DIGITS}"
+                ))
+            })
+        };
+        let mut s =
+            EnumerateSettings::new(decimal("ratio", &self.ratio, "a decimal > 0 such as 2.57")?);
+        s.tolerance = decimal(
+            "tolerance",
+            &self.tolerance,
+            "a decimal in [0, 1) such as 0.01 or 1e-2",
+        )?;
+        s.teeth = pair(
+            "teeth",
+            &self.teeth,
+            &format!("integers with 5 <= MIN <= MAX <= {MAX_TEETH}"),
+        )?;
+        s.stage_ratio = pair(
+            "stage-ratio",
+            &self.stage_ratio,
+            "numbers with 0 < MIN <= MAX",
+        )?;
         s.allow_undercut = self.allow_undercut;
         s.min_contact_ratio = self.min_contact_ratio;
-        s.check()?;
+        s.check().map_err(|e| {
+            // The settings name their fields; say which flag held the value.
+            let flag = match &e {
+                gearopt::Error::Invalid { field, .. } => match field.as_str() {
+                    "ratio" => Some(format!("--ratio {}", self.ratio)),
+                    "tolerance" => Some(format!("--tolerance {}", self.tolerance)),
+                    "teeth" => Some(format!("--teeth {}", self.teeth)),
+                    "stage_ratio" => Some(format!("--stage-ratio {}", self.stage_ratio)),
+                    "min_contact_ratio" => {
+                        Some(format!("--min-contact-ratio {}", self.min_contact_ratio))
+                    }
+                    _ => None,
+                },
+                _ => None,
+            };
+            match flag {
+                Some(flag) => anyhow::Error::new(e).context(flag),
+                None => e.into(),
+            }
+        })?;
         Ok(s)
     }
 
@@ -76,13 +117,18 @@ impl EnumArgs {
     }
 }
 
+fn count(s: &str) -> Result<usize, String> {
+    s.parse()
+        .map_err(|_| format!("`{s}` is not an integer >= 0"))
+}
+
 /// Flags of `gearopt enumerate`.
 #[derive(Debug, clap::Args)]
 pub struct EnumerateArgs {
     #[command(flatten)]
     e: EnumArgs,
     /// Print at most this many sets (best ratio first); all when omitted.
-    #[arg(long)]
+    #[arg(long, value_parser = count, allow_negative_numbers = true)]
     limit: Option<usize>,
     /// Print JSON (a list of objects) instead of a table.
     #[arg(long)]
@@ -94,17 +140,23 @@ pub fn run_enumerate(a: EnumerateArgs) -> Result<()> {
     let sets = enumerate(&a.e.settings()?)?;
     let shown: &[ToothSet] = &sets[..a.limit.unwrap_or(sets.len()).min(sets.len())];
     if a.json {
-        print!("{}", json(&shown)?);
+        out!("{}", json(&shown)?)?;
         return Ok(());
     }
-    println!("{} tooth sets for {}", sets.len(), a.e.words());
-    println!(
+    outln!("{} tooth sets for {}", sets.len(), a.e.words())?;
+    outln!(
         "  {:>14} {:>9} {:>10} {:>9} {:>8} {:>14} {:>14}",
-        "teeth", "ratio", "error %", "Phi_2", "hunting", "contact ratio", "shifts"
-    );
+        "teeth",
+        "ratio",
+        "error %",
+        "Phi_2",
+        "hunting",
+        "contact ratio",
+        "shifts"
+    )?;
     let limit = a.limit.unwrap_or(40);
     for s in sets.iter().take(limit) {
-        println!(
+        outln!(
             "  {:>14} {:>9} {:>10} {:>9} {:>8} {:>14} {:>14}",
             format!(
                 "{}/{}/{}/{}",
@@ -124,13 +176,13 @@ pub fn run_enumerate(a: EnumerateArgs) -> Result<()> {
             } else {
                 "-".into()
             }
-        );
+        )?;
     }
     if sets.len() > limit {
-        println!(
+        outln!(
             "  ... {} more (--limit N, or --json for all)",
             sets.len() - limit
-        );
+        )?;
     }
     Ok(())
 }
@@ -147,14 +199,14 @@ pub struct RecommendArgs {
     #[command(flatten)]
     set: super::common::SetArgs,
     /// Candidates with a full section in the report.
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100), allow_negative_numbers = true)]
     top: u32,
     /// Feasible sets with Phi_2 >= threshold (lightest first) analysed with
     /// the dynamic model and the phasing search.
-    #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u32).range(1..=1000), allow_negative_numbers = true)]
     pool: u32,
     /// Phasing-free reference sets (Phi_2 < threshold, lightest first) analysed too.
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=1000))]
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=1000), allow_negative_numbers = true)]
     references: u32,
     /// Markdown report to write (figures beside it).
     #[arg(long, default_value = "reports/recommendation.md")]
@@ -191,7 +243,7 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
         pool: a.pool as usize,
         references: a.references as usize,
     };
-    out_dir(&dir)?;
+    out_md(&a.out, &dir)?;
     let per = gearopt::design::check::work_estimate(
         &base,
         &gearopt::model::build::train_from_design(&base)?,
@@ -215,7 +267,7 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
         write_file(&dir.join(&f.name), &f.text)?;
     }
     if !quiet {
-        eprintln!(
+        errln!(
             "gearopt: {} sets enumerated in {:.2} s, {} sized in {:.2} s, {} analysed in {:.1} s; wrote {}",
             rec.enumerated,
             rec.timing_s[0],
@@ -235,10 +287,10 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
             dropped: rec.dropped_count,
             candidates: &rec.candidates,
         };
-        print!("{}", json(&out)?);
+        out!("{}", json(&out)?)?;
         return Ok(());
     }
-    println!(
+    outln!(
         "Recommendation for ratio {} on {} ({} sets, {} sized, {} feasible; r = phasing-free reference; report {})",
         a.e.ratio,
         base.name,
@@ -246,18 +298,18 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
         rec.sized,
         rec.feasible,
         a.out.display()
-    );
+    )?;
     if rec.candidates.is_empty() {
-        println!(
+        outln!(
             "  no feasible tooth set within the limits{}",
             rec.dropped
                 .first()
                 .map(|d| format!("; e.g. {:?}: {}", d.teeth, d.reason))
                 .unwrap_or_default()
-        );
+        )?;
         return Ok(());
     }
-    println!(
+    outln!(
         "  {:>4} {:>14} {:>9} {:>9} {:>11} {:>7} {:>8} {:>10} {:>10} {:>9} {:>11} {:>8}  ISO 6336",
         "rank",
         "teeth",
@@ -271,9 +323,9 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
         "vs worst",
         "vib. mm/s",
         "mass kg"
-    );
+    )?;
     for c in &rec.candidates {
-        println!(
+        outln!(
             "  {:>4} {:>14} {:>9} {:>9} {:>11} {:>7} {:>8} {:>10} {:>10} {:>9} {:>11} {:>8}  {}",
             format!("{}{}", c.rank, if c.reference { "r" } else { "" }),
             format!(
@@ -300,7 +352,7 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
                 Some(r) if r.flags.is_empty() => "pass".to_string(),
                 Some(r) => format!("FAIL: {}", r.flags.join("; ")),
             }
-        );
+        )?;
     }
     Ok(())
 }

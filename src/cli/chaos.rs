@@ -1,10 +1,10 @@
 //! `gearopt bifurcation`, `gearopt portrait` and `gearopt lyapunov`.
 
 use super::common::{
-    NumericsArgs, SetArgs, SpeedArgs, mid_band_omega1, parse_range, progress_bar, rpm_range,
-    speed_axis_label, speed_axis_value, speed_rpm,
+    NumericsArgs, SetArgs, SpeedArgs, csv_flag, mid_band_omega1, parse_range, progress_bar,
+    rpm_range, speed_axis_label, speed_axis_value, speed_rpm,
 };
-use super::output::{csv, json, num};
+use super::output::{csv, json, num, out, outln};
 use super::sweep::out_dir;
 use super::{design_or_builtin, input_error, write_file};
 use anyhow::Result;
@@ -57,13 +57,13 @@ pub struct BifurcationArgs {
     #[arg(long, allow_negative_numbers = true)]
     phi2: Option<f64>,
     /// Poincare points per value (one per system period).
-    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..=100_000), allow_negative_numbers = true)]
     points: u32,
     /// Also compute the largest Lyapunov exponent per value.
     #[arg(long)]
     lyapunov: bool,
     /// Renormalisation run of the Lyapunov exponent after the transient, in Tp.
-    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
+    #[arg(long, default_value_t = 1000, value_parser = tau_periods, allow_negative_numbers = true)]
     lyapunov_periods: u64,
     /// Output folder (created if missing).
     #[arg(long, default_value = "gearopt-out/bifurcation")]
@@ -110,9 +110,10 @@ pub struct LyapunovArgs {
     #[arg(long, allow_negative_numbers = true)]
     phi2: Option<f64>,
     /// Renormalisation run after the transient, in Tp (at least 1000 recommended).
-    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
+    #[arg(long, default_value_t = 1000, value_parser = tau_periods, allow_negative_numbers = true)]
     periods: u64,
-    /// Write the convergence history (tau, running estimate) to this CSV file.
+    /// Write the convergence history (tau, running estimate) to this CSV file
+    /// (`-`: to standard output, in place of the table).
     #[arg(long)]
     csv: Option<PathBuf>,
     #[command(flatten)]
@@ -120,6 +121,15 @@ pub struct LyapunovArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+}
+
+/// A run length in Tp, an integer in [1, 10^7] (clap's u64 parser would not
+/// name the range for a negative value).
+fn tau_periods(s: &str) -> Result<u64, String> {
+    match s.parse::<u64>() {
+        Ok(n) if (1..=10_000_000).contains(&n) => Ok(n),
+        _ => Err(format!("`{s}` is not an integer in [1, 10000000]")),
+    }
 }
 
 fn param(p: ParamArg) -> Param {
@@ -256,25 +266,29 @@ pub fn run_bifurcation(a: BifurcationArgs, quiet: bool) -> Result<()> {
                 speed_rpm: speed_rpm(&train, p.omega1),
             })
             .collect();
-        print!(
+        out!(
             "{}",
             json(&Out {
                 design: &design.name,
                 param: &label,
                 points
             })?
-        );
+        )?;
         return Ok(());
     }
-    println!(
+    outln!(
         "Bifurcation of {} over {label} (files in {})",
         design.name,
         a.out.display()
-    );
-    println!(
+    )?;
+    outln!(
         "  {:>10} {:>12} {:>12} {:>12} {:>12}",
-        label, "period", "q1 min", "q1 max", "LLE"
-    );
+        label,
+        "period",
+        "q1 min",
+        "q1 max",
+        "LLE"
+    )?;
     for p in &points {
         let (lo, hi) = p
             .poincare_q1
@@ -283,14 +297,14 @@ pub fn run_bifurcation(a: BifurcationArgs, quiet: bool) -> Result<()> {
                 (l.min(*v), h.max(*v))
             });
         let lle = p.lle.map(num).unwrap_or_else(|| "-".into());
-        println!(
+        outln!(
             "  {:>10} {:>12} {:>12} {:>12} {:>12}",
             num(p.value),
             p.period.to_string(),
             num(lo),
             num(hi),
             lle
-        );
+        )?;
     }
     Ok(())
 }
@@ -336,10 +350,10 @@ pub fn run_portrait(a: PortraitArgs) -> Result<()> {
             period: r.period.to_string(),
             poincare: &r.poincare,
         };
-        print!("{}", json(&out)?);
+        out!("{}", json(&out)?)?;
         return Ok(());
     }
-    println!(
+    outln!(
         "Phase portrait of {} at Omega1 = {}{}, phi2 = {}: period {} ({} Poincare points; files in {})",
         design.name,
         num(r.omega1),
@@ -348,7 +362,7 @@ pub fn run_portrait(a: PortraitArgs) -> Result<()> {
         r.period,
         r.poincare.len(),
         a.out.display()
-    );
+    )?;
     Ok(())
 }
 
@@ -360,6 +374,7 @@ pub fn run_lyapunov(a: LyapunovArgs) -> Result<()> {
     let omega1 = a.speed.omega1_or_mid_band(&design, &train)?;
     let phi2 = a.phi2.unwrap_or(design.phi2);
     let rpm = speed_rpm(&train, omega1);
+    let csv_only = csv_flag(a.csv.as_deref(), a.json)?;
     // The simulation fixes the step and the transient; the exponent then runs on.
     let r = simulate(&train, omega1, phi2, &settings, &design.initial_state, None)?;
     let l = gear_lyapunov(
@@ -376,6 +391,9 @@ pub fn run_lyapunov(a: LyapunovArgs) -> Result<()> {
             path,
             &csv(&["tau", "lle"], l.history.iter().map(|&(t, v)| [t, v])),
         )?;
+    }
+    if csv_only {
+        return Ok(());
     }
     if a.json {
         #[derive(serde::Serialize)]
@@ -403,7 +421,7 @@ pub fn run_lyapunov(a: LyapunovArgs) -> Result<()> {
             steps_per_period: r.steps_per_period,
             period: r.period.to_string(),
         };
-        print!("{}", json(&out)?);
+        out!("{}", json(&out)?)?;
         return Ok(());
     }
     let verdict = if l.lle > 1e-3 {
@@ -413,7 +431,7 @@ pub fn run_lyapunov(a: LyapunovArgs) -> Result<()> {
     } else {
         "marginal"
     };
-    println!(
+    outln!(
         "Largest Lyapunov exponent of {} at Omega1 = {}{}, phi2 = {}: {} per unit tau ({verdict}); \
          second half {}; {} Tp after a {} Tp transient",
         design.name,
@@ -424,7 +442,7 @@ pub fn run_lyapunov(a: LyapunovArgs) -> Result<()> {
         num(l.lle_second_half),
         a.periods,
         r.transient.periods
-    );
+    )?;
     Ok(())
 }
 

@@ -2,7 +2,7 @@
 
 use super::common::{NumericsArgs, progress_bar};
 use super::design_or_builtin;
-use super::output::{json, num};
+use super::output::{json, num, out, outln};
 use anyhow::Result;
 use gearopt::design::check::{CheckReport, check_design};
 use gearopt::model::build::{settings_from, train_from_design};
@@ -34,16 +34,15 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     let r = check_design(&design, &train, &settings, &|n| pb.inc(n))?;
     pb.finish_and_clear();
     if a.json {
-        print!("{}", json(&r)?);
+        out!("{}", json(&r)?)?;
         return Ok(());
     }
-    print_check(&r);
-    Ok(())
+    print_check(&r)
 }
 
 /// The people's view of a check: the decision first, then the figures
 /// behind it.
-pub fn print_check(r: &CheckReport) {
+pub fn print_check(r: &CheckReport) -> Result<()> {
     let [z1, z2, z3, z4] = r.teeth;
     let physical = r.band_rpm.is_some();
     let speed = |x: f64| {
@@ -53,9 +52,9 @@ pub fn print_check(r: &CheckReport) {
             format!("Omega1 {}", num(x))
         }
     };
-    println!("Phasing check of {} (teeth {z1}/{z2}/{z3}/{z4})", r.design);
-    println!("  Decision: {}", r.decision);
-    println!(
+    outln!("Phasing check of {} (teeth {z1}/{z2}/{z3}/{z4})", r.design)?;
+    outln!("  Decision: {}", r.decision)?;
+    outln!(
         "  reduction against the worst mounting: {} % +/- {} % (best phi2 = {}, worst phi2 = {}); \
          against phi2 = 0 (as drawn): {} % +/- {} %",
         f2(r.reduction_vs_worst_pct),
@@ -64,15 +63,15 @@ pub fn print_check(r: &CheckReport) {
         f4(r.worst_phi2),
         f2(r.reduction_vs_zero_pct),
         f2(r.uncertainty_pp)
-    );
-    println!(
+    )?;
+    outln!(
         "  mounting tolerance +/- {} deg (+/- {} in phi2): costs up to {} %; resolution {} deg",
         num(r.sensitivity.tolerance_deg),
         f4(r.sensitivity.tolerance_phi2),
         f2(r.tolerance_loss_pct),
         num(r.resolution_deg)
-    );
-    println!(
+    )?;
+    outln!(
         "  verdict: phasing {} (the reduction must exceed the {} % threshold, the uncertainty and the tolerance loss)",
         if r.matters {
             "matters"
@@ -80,8 +79,8 @@ pub fn print_check(r: &CheckReport) {
             "does not matter"
         },
         num(r.spread_threshold_pct)
-    );
-    println!(
+    )?;
+    outln!(
         "  gcd rule: Phi_2 = gcd({z2}, {z3}) / {z2} = {} {} {}: phasing {} by the rule{}",
         num(r.phasing_range),
         if r.rule_matters { ">=" } else { "<" },
@@ -96,7 +95,7 @@ pub fn print_check(r: &CheckReport) {
         } else {
             ""
         }
-    );
+    )?;
     let o = &r.objective;
     let band = match r.band_rpm {
         Some([lo, hi]) => format!(
@@ -108,7 +107,7 @@ pub fn print_check(r: &CheckReport) {
         ),
         None => format!("Omega1 {}-{}", num(r.band_omega1[0]), num(r.band_omega1[1])),
     };
-    println!(
+    outln!(
         "  objective: {} speeds over {band}, directions {}, stiffness {} / {} harmonics ({}), steps/Tp {}-{}",
         o.speeds,
         o.directions,
@@ -117,9 +116,9 @@ pub fn print_check(r: &CheckReport) {
         o.stiffness_mode,
         o.steps_per_period_range[0],
         o.steps_per_period_range[1]
-    );
-    println!("  convergence: {}", o.stop_reason);
-    println!(
+    )?;
+    outln!("  convergence: {}", o.stop_reason)?;
+    outln!(
         "  uncertainty: J +/- {} %, reductions +/- {} pp (grid {} % / {} pp{})",
         f2(o.uncertainty_pct),
         f2(o.uncertainty_reduction_pp),
@@ -130,19 +129,19 @@ pub fn print_check(r: &CheckReport) {
                 format!("; doubled stiffness resolution {} % / {} pp", f2(a), f2(b)),
             _ => String::new(),
         }
-    );
+    )?;
     if o.unconverged_points > 0 {
-        println!(
+        outln!(
             "  warning: {} points of the optimum's sweeps did not reach their transient tolerance",
             o.unconverged_points
-        );
+        )?;
     }
-    println!(
+    outln!(
         "  largest spread at a single speed (information): {} %",
         f2(r.spread_pct)
-    );
+    )?;
     let h = &r.hysteresis;
-    println!(
+    outln!(
         "  run-up vs run-down at the optimum: up to {} % at {}{}",
         f1(h.max_difference_pct),
         speed(h.at_speed),
@@ -158,9 +157,9 @@ pub fn print_check(r: &CheckReport) {
                     .join(", ")
             )
         }
-    );
+    )?;
     let l = &r.loads;
-    println!(
+    outln!(
         "  dynamic factor (largest over the band, both branches): stage 1 {} at {}, stage 2 {} at {} \
          (a grid twice as dense moves them by {} % / {} %); tooth separation up to {} % / {} % of a window",
         f2(l.dynamic_factor[0]),
@@ -171,10 +170,10 @@ pub fn print_check(r: &CheckReport) {
         f2(l.dynamic_factor_grid_change_pct[1]),
         f2(l.contact_loss[0] * 100.0),
         f2(l.contact_loss[1] * 100.0)
-    );
+    )?;
     if let Some(rt) = &r.rating {
         for (s, st) in rt.stages.iter().enumerate() {
-            println!(
+            outln!(
                 "  ISO 6336 rating, stage {}: sigma_H {} / {} MPa (S_H {} / {}), sigma_F {} / {} MPa \
                  (S_F {} / {}), K_v model {} (ISO {}), contact loss {} %: {}",
                 s + 1,
@@ -194,22 +193,22 @@ pub fn print_check(r: &CheckReport) {
                 } else {
                     format!("FAIL ({})", st.binding)
                 }
-            );
+            )?;
         }
         for flag in &rt.flags {
-            println!("  flagged: {flag}");
+            outln!("  flagged: {flag}")?;
         }
     }
     if let Some(list) = &r.achievable {
-        println!("  reachable with the key/spline positions (best first):");
+        outln!("  reachable with the key/spline positions (best first):")?;
         for p in list.iter().take(5) {
-            println!(
+            outln!(
                 "    phi2 = {:<10} angle {:>9} deg  objective {:>10}  vs phi2 = 0: {} %",
                 num(p.phi2),
                 num(p.mounting_angle_deg),
                 num(p.objective),
                 num(p.reduction_vs_zero_pct)
-            );
+            )?;
         }
     }
     let nat: Vec<String> = r
@@ -226,7 +225,7 @@ pub fn print_check(r: &CheckReport) {
             _ => format!("mode {}: {} per tau", n.mode, f4(n.per_tau)),
         })
         .collect();
-    println!("  natural frequencies: {}", nat.join("; "));
+    outln!("  natural frequencies: {}", nat.join("; "))?;
     let inside: Vec<String> = r
         .resonances
         .iter()
@@ -245,12 +244,13 @@ pub fn print_check(r: &CheckReport) {
         })
         .collect();
     if inside.is_empty() {
-        println!(
+        outln!(
             "  resonances in the band: none (the band sits away from every resonance condition)"
-        );
+        )?;
     } else {
-        println!("  resonances in the band: {}", inside.join("; "));
+        outln!("  resonances in the band: {}", inside.join("; "))?;
     }
+    Ok(())
 }
 
 fn f0(x: f64) -> String {

@@ -7,18 +7,19 @@ use gearopt::input::DesignOverride;
 use gearopt::model::GearTrain;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
+use std::path::Path;
 
 /// Numerics overrides of the design's `[numerics]`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct NumericsArgs {
     /// RK4 steps per mesh period Tp: an integer in [16, 100000], or `auto`.
-    #[arg(long, value_parser = steps)]
+    #[arg(long, value_parser = steps, allow_negative_numbers = true)]
     pub steps_per_period: Option<StepsPerPeriod>,
     /// Transient in Tp (rounded up to whole system periods), or `auto`.
-    #[arg(long, value_parser = transient)]
+    #[arg(long, value_parser = transient, allow_negative_numbers = true)]
     pub transient_periods: Option<Transient>,
     /// Measurement window in Tp (rounded up to whole system periods), >= 1.
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_000_000), allow_negative_numbers = true)]
     pub measure_periods: Option<u32>,
 }
 
@@ -56,6 +57,25 @@ fn transient(s: &str) -> Result<Transient, String> {
         Ok(n) if n <= 1_000_000 => Ok(Transient::Fixed(n)),
         _ => Err(format!("`{s}` is not `auto` or an integer in [0, 1000000]")),
     }
+}
+
+/// Check a `--csv FILE` flag before the computation (a usage error naming
+/// the flag if it cannot be written). Returns whether the CSV goes to
+/// standard output (`-`): it then takes the place of the table, and
+/// conflicts with `--json`.
+pub fn csv_flag(csv: Option<&Path>, json: bool) -> Result<bool> {
+    let Some(path) = csv else {
+        return Ok(false);
+    };
+    let stdout = super::output::is_stdout(path);
+    if stdout && json {
+        return Err(input_error(format!(
+            "--csv {}: standard output carries the JSON; give --csv a file, or drop --json",
+            path.display()
+        )));
+    }
+    super::output::check_file("--csv", path)?;
+    Ok(stdout)
 }
 
 /// The middle of the design's operating band as Omega1 (the default

@@ -11,11 +11,12 @@ mod phasing;
 mod plots;
 mod report;
 mod reproduce;
+mod signals;
 mod simulate;
 mod stiffness;
 mod sweep;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use common::SetArgs;
 use gearopt::input::{BUILTIN_PAPER_DESIGN, Design, load_design_with, parse_design_with};
@@ -74,6 +75,13 @@ impl std::fmt::Display for InputError {
 
 impl std::error::Error for InputError {}
 
+/// Whether `err` is a closed standard output (EPIPE): the program then ends
+/// quietly with exit code 0, as Unix tools do.
+pub fn is_closed_stdout(err: &anyhow::Error) -> bool {
+    err.chain()
+        .any(|e| e.downcast_ref::<output::ClosedStdout>().is_some())
+}
+
 /// Exit code for an error: 2 for bad input, 1 for runtime failures.
 pub fn exit_code(err: &anyhow::Error) -> u8 {
     let input = err.chain().any(|e| {
@@ -84,9 +92,17 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
     if input { 2 } else { 1 }
 }
 
-/// Parse the command line and run it.
+/// Parse the command line and run it. SIGINT, SIGTERM and SIGHUP end the
+/// run with exit code 128 + the signal number, removing the temporary files
+/// of unfinished writes (see `signals`).
 pub fn run() -> Result<()> {
+    signals::install().context("installing the signal handler")?;
     let cli = Cli::parse();
+    run_command(cli)?;
+    output::flush_stdout()
+}
+
+fn run_command(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Phasing(a) => phasing::run(a),
         Command::Stiffness(a) => stiffness::run(a),
@@ -147,9 +163,11 @@ fn design_or(path: Option<&Path>, set: &SetArgs, builtin: &str, name: &str) -> R
     })
 }
 
-/// Write `text` to `path` atomically, with the path in any error.
+/// Write `text` to the output `path` (atomically for a regular file, in
+/// place for a device or FIFO, `-` for standard output), with the path in
+/// any error.
 pub(crate) fn write_file(path: &Path, text: &str) -> Result<()> {
-    output::write_atomic(path, text.as_bytes())
+    output::write_output(path, text.as_bytes())
 }
 
 /// An input error (exit code 2) with a message.

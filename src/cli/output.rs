@@ -1,16 +1,238 @@
-//! Output helpers: atomic file writes, number formatting, CSV.
+//! Output helpers: standard output that reports its errors, output files
+//! (atomic for regular files, direct for devices and FIFOs), number
+//! formatting, CSV.
+//!
+//! Standard output: [`out!`] and [`outln!`] return the io error instead of
+//! panicking like `print!`; a reader that closed the pipe (EPIPE) becomes
+//! [`ClosedStdout`], which ends the program quietly with exit code 0 (as Unix
+//! tools do), any other error (a full disk) exits 1 with a message.
+//! Standard error ([`errln!`]) is best effort: progress and notes never fail
+//! a run.
+//!
+//! Output files given by a flag ([`write_output`]): `-` (and `/dev/stdout`)
+//! is standard output; an existing device, FIFO or socket, and any path under
+//! `/dev` or `/proc`, is opened and written directly, never replaced; a
+//! regular file (or a new path) is written to a temporary file in the same
+//! folder and renamed over it, through a symbolic link to its target. The
+//! temporary file is registered with [`super::signals`], so SIGINT or
+//! SIGTERM leave no temporary file and no half file. [`check_file`] and
+//! [`check_dir`] check a path before the computation (usage error, exit 2,
+//! naming the flag).
 
+use super::input_error;
+use super::signals::LiveTemp;
 use anyhow::{Context, Result};
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Write `bytes` to `path` atomically: a temporary file in the same folder,
-/// flushed, then renamed over the target. A failed run leaves no half file.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
+/// Standard output was closed by its reader (EPIPE): not a failure.
+#[derive(Debug)]
+pub struct ClosedStdout;
+
+impl std::fmt::Display for ClosedStdout {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("standard output closed")
+    }
+}
+
+impl std::error::Error for ClosedStdout {}
+
+/// The error of a failed write to standard output: [`ClosedStdout`] for a
+/// closed pipe, else the io error with context.
+fn stdout_error(e: std::io::Error) -> anyhow::Error {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        anyhow::Error::new(ClosedStdout)
+    } else {
+        anyhow::Error::new(e).context("writing to standard output")
+    }
+}
+
+/// Write formatted text to standard output (used by [`out!`], [`outln!`]).
+pub fn write_stdout(args: std::fmt::Arguments<'_>) -> Result<()> {
+    std::io::stdout()
+        .lock()
+        .write_fmt(args)
+        .map_err(stdout_error)
+}
+
+/// Flush standard output (at the end of a command: the last line may have
+/// no newline).
+pub fn flush_stdout() -> Result<()> {
+    std::io::stdout().lock().flush().map_err(stdout_error)
+}
+
+/// `print!` that returns `Result<()>` (see the module doc).
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::cli::output::write_stdout(format_args!($($arg)*))
+    };
+}
+
+/// `println!` that returns `Result<()>` (see the module doc).
+macro_rules! outln {
+    () => {
+        $crate::cli::output::write_stdout(format_args!("\n"))
+    };
+    ($($arg:tt)*) => {
+        $crate::cli::output::write_stdout(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
+/// `eprintln!` that ignores errors: a closed or full stderr must not end a run.
+macro_rules! errln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
+pub(crate) use {errln, out, outln};
+
+/// Whether an output path means standard output: `-` or `/dev/stdout`
+/// (written through our own handle, which keeps the order of the output).
+pub fn is_stdout(path: &Path) -> bool {
+    path == Path::new("-") || path == Path::new("/dev/stdout")
+}
+
+/// How an output path is written.
+#[derive(Debug, PartialEq)]
+enum Dest {
+    /// Standard output.
+    Stdout,
+    /// Temporary file beside this regular file (or new path), then rename.
+    Atomic(PathBuf),
+    /// Opened and written in place: devices, FIFOs, sockets, `/dev`, `/proc`.
+    Direct,
+    /// An existing folder: cannot be written.
+    Folder,
+}
+
+fn destination(path: &Path) -> std::io::Result<Dest> {
+    if is_stdout(path) {
+        return Ok(Dest::Stdout);
+    }
+    // Never create temporary files among device nodes (as root a rename
+    // there would replace /dev/full or /dev/stdout by a regular file).
+    let special = path.starts_with("/dev") || path.starts_with("/proc");
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => Ok(Dest::Folder),
+        Ok(m) if m.is_file() && !special => {
+            if std::fs::symlink_metadata(path)?.file_type().is_symlink() {
+                // Replace the link's target, keep the link.
+                Ok(Dest::Atomic(std::fs::canonicalize(path)?))
+            } else {
+                Ok(Dest::Atomic(path.to_path_buf()))
+            }
+        }
+        Ok(_) => Ok(Dest::Direct),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            // A dangling link is written through (creating its target).
+            if special || std::fs::symlink_metadata(path).is_ok() {
+                Ok(Dest::Direct)
+            } else {
+                Ok(Dest::Atomic(path.to_path_buf()))
+            }
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// The folder of a file path (`.` for a bare name).
+fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
-    };
+    }
+}
+
+/// Check before any work that the file `path` given with `flag` can be
+/// written: its folder exists and takes a new file, it is not a folder.
+/// A usage error (exit 2) naming the flag and the path otherwise.
+pub fn check_file(flag: &str, path: &Path) -> Result<()> {
+    let bad = |why: String| input_error(format!("{flag}: cannot write {}: {why}", path.display()));
+    match destination(path).map_err(|e| bad(e.to_string()))? {
+        Dest::Folder => Err(bad("it is a folder".into())),
+        Dest::Stdout | Dest::Direct => Ok(()),
+        Dest::Atomic(p) => {
+            let dir = folder_of(&p);
+            if !dir.is_dir() {
+                return Err(bad(format!("folder {} does not exist", dir.display())));
+            }
+            probe(dir).map_err(bad)
+        }
+    }
+}
+
+/// Whether `dir` takes a new file: create and delete a temporary file; the
+/// error without tempfile's random name.
+fn probe(dir: &Path) -> std::result::Result<(), String> {
+    LiveTemp::new_in(dir).map(drop).map_err(|e| {
+        let msg = e.to_string();
+        match msg.rfind(" at path \"") {
+            Some(k) => msg[..k].to_string(),
+            None => msg,
+        }
+    })
+}
+
+/// Create the output folder `dir` given with `flag` (with its parents) and
+/// check that it takes new files, before any work. A usage error (exit 2)
+/// naming the flag and the folder otherwise.
+pub fn check_dir(flag: &str, dir: &Path) -> Result<()> {
+    check_dir_of(flag, dir, dir)
+}
+
+/// [`check_dir`] for the folder `dir` of the output `shown` (named in errors).
+pub fn check_dir_of(flag: &str, dir: &Path, shown: &Path) -> Result<()> {
+    let bad = |why: String| input_error(format!("{flag}: cannot write {}: {why}", shown.display()));
+    if dir.exists() && !dir.is_dir() {
+        return Err(bad(format!("{} exists and is not a folder", dir.display())));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| bad(format!("cannot create the folder {}: {e}", dir.display())))?;
+    probe(dir).map_err(bad)
+}
+
+/// Write `bytes` to the output `path` as the module doc says: standard
+/// output, in place for devices and FIFOs, else atomically. An existing
+/// folder or a missing parent folder is an input error; a failed write (a
+/// full disk or device) a runtime error naming the path.
+pub fn write_output(path: &Path, bytes: &[u8]) -> Result<()> {
+    match destination(path).with_context(|| format!("cannot write {}", path.display()))? {
+        Dest::Stdout => {
+            let mut w = std::io::stdout().lock();
+            w.write_all(bytes)
+                .and_then(|()| w.flush())
+                .map_err(stdout_error)
+        }
+        Dest::Folder => Err(input_error(format!(
+            "cannot write {}: it is a folder",
+            path.display()
+        ))),
+        Dest::Direct => {
+            write_direct(path, bytes).with_context(|| format!("writing {}", path.display()))
+        }
+        Dest::Atomic(p) => write_atomic(&p, bytes),
+    }
+}
+
+/// Open `path` for writing (a device, FIFO or socket is not replaced) and
+/// write `bytes` to it.
+fn write_direct(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut f = std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(true)
+        .open(path)?;
+    f.write_all(bytes)?;
+    f.flush()
+}
+
+/// Write `bytes` to `path` atomically: a temporary file in the same folder,
+/// flushed, then renamed over the target. A failed run, SIGINT or SIGTERM
+/// leave no half file and no temporary file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = folder_of(path);
     if !dir.is_dir() {
         return Err(super::input_error(format!(
             "cannot write {}: folder {} does not exist",
@@ -18,22 +240,37 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
             dir.display()
         )));
     }
-    let mut tmp = tempfile::NamedTempFile::new_in(dir)
+    let mut tmp = LiveTemp::new_in(dir)
         .with_context(|| format!("creating a temporary file in {}", dir.display()))?;
-    tmp.write_all(bytes)
+    let file = tmp.as_file_mut();
+    file.write_all(bytes)
         .with_context(|| format!("writing {}", path.display()))?;
     // Temporary files are created private (0600); results are ordinary files.
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))
+        file.set_permissions(std::fs::Permissions::from_mode(0o644))
             .ok();
     }
-    tmp.as_file().sync_all().ok();
+    file.sync_all().ok();
+    test_pause();
     tmp.persist(path)
         .with_context(|| format!("renaming into {}", path.display()))?;
     Ok(())
+}
+
+/// For the tests of the signal handling only: `GEAROPT_TEST_WRITE_PAUSE_MS`
+/// holds every written temporary file that long before its rename.
+fn test_pause() {
+    static PAUSE: std::sync::OnceLock<Option<u64>> = std::sync::OnceLock::new();
+    let pause = PAUSE.get_or_init(|| {
+        std::env::var("GEAROPT_TEST_WRITE_PAUSE_MS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+    });
+    if let Some(ms) = *pause {
+        std::thread::sleep(std::time::Duration::from_millis(ms));
+    }
 }
 
 /// A number for tables: 6 significant digits, plain where readable.
@@ -92,5 +329,42 @@ mod tests {
         write_atomic(&p, b"two").unwrap();
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "two");
         assert!(write_atomic(&dir.path().join("no/such/dir.csv"), b"x").is_err());
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn destinations() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        let regular = d.join("r.csv");
+        std::fs::write(&regular, "x").unwrap();
+        let link = d.join("link.csv");
+        std::os::unix::fs::symlink(&regular, &link).unwrap();
+        let fifo = d.join("f");
+        let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+        // SAFETY: a valid NUL-terminated path.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+        let dest = |p: &Path| destination(p).unwrap();
+        assert_eq!(dest(Path::new("-")), Dest::Stdout);
+        assert_eq!(dest(Path::new("/dev/stdout")), Dest::Stdout);
+        assert_eq!(dest(&regular), Dest::Atomic(regular.clone()));
+        assert_eq!(dest(&d.join("new.csv")), Dest::Atomic(d.join("new.csv")));
+        assert_eq!(dest(&link), Dest::Atomic(regular.canonicalize().unwrap()));
+        assert_eq!(dest(&fifo), Dest::Direct);
+        assert_eq!(dest(Path::new("/dev/null")), Dest::Direct);
+        assert_eq!(dest(d), Dest::Folder);
+        assert!(destination(&regular.join("x")).is_err());
+        // Through the link the target is replaced, the link kept.
+        write_output(&link, b"new").unwrap();
+        assert!(
+            std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(std::fs::read_to_string(&regular).unwrap(), "new");
+        assert!(check_file("--csv", d).is_err());
+        assert!(check_file("--csv", &d.join("new.csv")).is_ok());
+        assert!(!d.join("new.csv").exists());
     }
 }

@@ -1,6 +1,6 @@
 //! `gearopt phasing`: the gcd rule for one pair of intermediate-shaft teeth.
 
-use super::output::{json, num};
+use super::output::{json, num, out, outln};
 use anyhow::Result;
 use gearopt::phasing::PhasingRule;
 use serde::Serialize;
@@ -9,13 +9,13 @@ use serde::Serialize;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Teeth of gear 2 (stage-1 wheel on the intermediate shaft), 5..=1000.
-    #[arg(long, value_parser = clap::value_parser!(u32).range(5..=1000))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(5..=1000), allow_negative_numbers = true)]
     z2: u32,
     /// Teeth of gear 3 (stage-2 pinion on the intermediate shaft), 5..=1000.
-    #[arg(long, value_parser = clap::value_parser!(u32).range(5..=1000))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(5..=1000), allow_negative_numbers = true)]
     z3: u32,
     /// Phasing matters when Phi_2 >= threshold, in (0, 1].
-    #[arg(long, default_value_t = 0.05, value_parser = threshold)]
+    #[arg(long, default_value_t = 0.05, value_parser = threshold, allow_negative_numbers = true)]
     threshold: f64,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -50,15 +50,15 @@ pub fn run(a: Args) -> Result<()> {
         threshold: a.threshold,
     };
     if a.json {
-        print!("{}", json(&out)?);
+        out!("{}", json(&out)?)?;
         return Ok(());
     }
-    println!(
+    outln!(
         "Phasing rule for z2/z3 = {}/{} (coaxial teeth ratio R = {})",
         a.z2,
         a.z3,
         num(out.coaxial_teeth_ratio)
-    );
+    )?;
     let rows = [
         (
             "phasing range Phi_2 = gcd(z2, z3) / z2",
@@ -78,20 +78,20 @@ pub fn run(a: Args) -> Result<()> {
         ),
     ];
     for (k, v) in rows {
-        println!("  {k:<42} {v}");
+        outln!("  {k:<42} {v}")?;
     }
     if out.matters {
-        println!(
+        outln!(
             "  verdict: phasing matters (Phi_2 >= {}): search phi_2 in [0, {}), i.e. gear 3 mounting angles in [0, {}) deg",
             num(a.threshold),
             num(rule.phasing_range),
             num(rule.mounting_angle_period_deg)
-        );
+        )?;
     } else {
-        println!(
+        outln!(
             "  verdict: phasing negligible by the gcd rule (Phi_2 < {}): any mounting angle will do",
             num(a.threshold)
-        );
+        )?;
     }
     Ok(())
 }

@@ -1,7 +1,7 @@
 //! `gearopt report`: the design-review report of one design.
 
 use super::common::{NumericsArgs, progress_bar};
-use super::sweep::out_dir;
+use super::output::errln;
 use super::{design_or_builtin, input_error, write_file};
 use anyhow::Result;
 use gearopt::model::build::{settings_from, train_from_design};
@@ -32,6 +32,13 @@ pub fn command_line() -> String {
         .join(" ")
 }
 
+/// Create the folder of the `--out` Markdown file and check that the file and
+/// its figures can be written there, before the computation.
+pub fn out_md(out: &Path, dir: &Path) -> Result<()> {
+    super::output::check_dir_of("--out", dir, out)?;
+    super::output::check_file("--out", out)
+}
+
 /// Split `out` (a `.md` path) into its folder and file stem.
 pub fn split_md(out: &Path) -> Result<(PathBuf, String)> {
     if out.extension().and_then(|e| e.to_str()) != Some("md") {
@@ -58,7 +65,7 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     let design = design_or_builtin(a.design.as_deref(), &a.set)?;
     let train = train_from_design(&design)?;
     let settings = a.numerics.apply(settings_from(&design.numerics));
-    out_dir(&dir)?;
+    out_md(&a.out, &dir)?;
     let pb = progress_bar(0, quiet, "report");
     pb.set_length(gearopt::design::check::work_estimate(
         &design, &train, &settings,
@@ -72,7 +79,7 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         write_file(&dir.join(&f.name), &f.text)?;
     }
     if !quiet {
-        eprintln!(
+        errln!(
             "gearopt: wrote {} and {} figures",
             a.out.display(),
             files.len() - 1

@@ -1,6 +1,7 @@
 //! `gearopt reproduce`: regenerate the paper reproduction report.
 
 use super::common::progress_bar;
+use super::output::errln;
 use super::sweep::out_dir;
 use super::write_file;
 use anyhow::{Context, Result};
@@ -37,7 +38,7 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         write_file(&a.out.join(&f.name), &f.text)?;
     }
     if !quiet {
-        eprintln!(
+        errln!(
             "gearopt: wrote {} files to {} in {:.1} s",
             files.len(),
             a.out.display(),

@@ -1,7 +1,7 @@
 //! `gearopt simulate`: one operating point of a design.
 
-use super::common::{NumericsArgs, SetArgs, SpeedArgs, speed_rpm};
-use super::output::{csv, json, num};
+use super::common::{NumericsArgs, SetArgs, SpeedArgs, csv_flag, speed_rpm};
+use super::output::{csv, json, num, out, outln};
 use super::{design_or_builtin, write_file};
 use anyhow::Result;
 use gearopt::analysis::response::History;
@@ -27,7 +27,8 @@ pub struct Args {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
-    /// Write the time history of the measurement window to this CSV file.
+    /// Write the time history of the measurement window to this CSV file
+    /// (`-`: to standard output, in place of the table).
     #[arg(long)]
     csv: Option<PathBuf>,
 }
@@ -71,6 +72,7 @@ pub fn run(a: Args) -> Result<()> {
     let settings = a.numerics.apply(settings_from(&design.numerics));
     let omega1 = a.speed.omega1_or_mid_band(&design, &train)?;
     let phi2 = a.phi2.unwrap_or(design.phi2);
+    let csv_only = csv_flag(a.csv.as_deref(), a.json)?;
     let mut history = a.csv.as_ref().map(|_| History::default());
     let r = simulate(
         &train,
@@ -82,6 +84,9 @@ pub fn run(a: Args) -> Result<()> {
     )?;
     if let (Some(path), Some(h)) = (&a.csv, &history) {
         write_file(path, &csv(&History::COLUMNS, h.rows.iter().copied()))?;
+    }
+    if csv_only {
+        return Ok(());
     }
     let eng = train.physical.as_ref().map(|p| {
         let fs = p.static_mesh_forces_n();
@@ -104,7 +109,7 @@ pub fn run(a: Args) -> Result<()> {
         }
     });
     if a.json {
-        print!(
+        out!(
             "{}",
             json(&Out {
                 design: &design.name,
@@ -112,27 +117,26 @@ pub fn run(a: Args) -> Result<()> {
                 response: &r,
                 engineering: eng
             })?
-        );
+        )?;
         return Ok(());
     }
-    print_table(&design.name, &r, eng.as_ref());
-    Ok(())
+    print_table(&design.name, &r, eng.as_ref())
 }
 
-fn print_table(name: &str, r: &Response, eng: Option<&Engineering>) {
-    println!("Simulation of {name}");
+fn print_table(name: &str, r: &Response, eng: Option<&Engineering>) -> Result<()> {
+    outln!("Simulation of {name}")?;
     let speed = eng
         .map(|e| format!(" ({} rpm input)", num(e.input_speed_rpm)))
         .unwrap_or_default();
-    println!(
+    outln!(
         "  Omega1 = {}{speed}, phi2 = {} (phasing range Phi_2 = {}; system period {} Tp)",
         num(r.omega1),
         num(r.phi2),
         num(r.phasing_range),
         r.system_period_tp
-    );
+    )?;
     let t = &r.transient;
-    println!(
+    outln!(
         "  {} steps/Tp; transient {} Tp ({}{}, residual {}); window {} Tp",
         r.steps_per_period,
         t.periods,
@@ -146,54 +150,66 @@ fn print_table(name: &str, r: &Response, eng: Option<&Engineering>) {
             .map(num)
             .unwrap_or_else(|| "n/a: not contracting".into()),
         r.measure_periods
-    );
-    println!(
+    )?;
+    outln!(
         "  {:<8} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12}",
-        "", "q1", "q2", "q3", "q1'", "q2'", "q3'"
-    );
+        "",
+        "q1",
+        "q2",
+        "q3",
+        "q1'",
+        "q2'",
+        "q3'"
+    )?;
     for (label, d) in [("RMS", &r.rms), ("mean", &r.mean), ("p-p", &r.peak_to_peak)] {
         let v = d.to_array().map(num);
-        println!(
+        outln!(
             "  {label:<8} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12}",
-            v[0], v[1], v[2], v[3], v[4], v[5]
-        );
+            v[0],
+            v[1],
+            v[2],
+            v[3],
+            v[4],
+            v[5]
+        )?;
     }
-    println!(
+    outln!(
         "  tooth separation: stage 1 {} %, stage 2 {} %; back-side contact: stage 1 {} %, stage 2 {} %",
         num(100.0 * r.separation_fraction[0]),
         num(100.0 * r.separation_fraction[1]),
         num(100.0 * r.backside_fraction[0]),
         num(100.0 * r.backside_fraction[1])
-    );
-    println!(
+    )?;
+    outln!(
         "  period: {} (T = system period, {} Tp)",
-        r.period, r.system_period_tp
-    );
+        r.period,
+        r.system_period_tp
+    )?;
     if !t.converged && t.mode == "fixed" {
-        println!(
+        outln!(
             "  note: the transient had not died out; RMS and period may be off \
              (try --transient-periods auto)"
-        );
+        )?;
     }
     if !t.converged && t.mode == "auto" {
-        println!(
+        outln!(
             "  note: the automatic transient ended without the Poincare points converging \
              (chaotic, quasi-periodic, or still approaching an orbit at the cap)"
-        );
+        )?;
     }
     if let Some(e) = eng {
-        println!(
+        outln!(
             "  dynamic transmission error, kinematic (RMS about the mean, imposed error included): \
              stage 1 {} um, stage 2 {} um",
             num(e.dte_rms_um[0]),
             num(e.dte_rms_um[1])
-        );
-        println!(
+        )?;
+        outln!(
             "  mesh deflection (RMS about the mean): stage 1 {} um, stage 2 {} um",
             num(e.mesh_deflection_rms_um[0]),
             num(e.mesh_deflection_rms_um[1])
-        );
-        println!(
+        )?;
+        outln!(
             "  dynamic mesh force RMS: stage 1 {} N, stage 2 {} N (static {} N, {} N); dynamic factor {}, {}",
             num(e.dynamic_mesh_force_rms_n[0]),
             num(e.dynamic_mesh_force_rms_n[1]),
@@ -201,6 +217,7 @@ fn print_table(name: &str, r: &Response, eng: Option<&Engineering>) {
             num(e.static_mesh_force_n[1]),
             num(e.dynamic_factor[0]),
             num(e.dynamic_factor[1])
-        );
+        )?;
     }
+    Ok(())
 }

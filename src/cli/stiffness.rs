@@ -1,7 +1,7 @@
 //! `gearopt stiffness`: mesh stiffness of each stage of a design.
 
-use super::common::SetArgs;
-use super::output::{csv, json, num};
+use super::common::{SetArgs, csv_flag};
+use super::output::{csv, json, num, out, outln};
 use super::{design_or_builtin, input_error, write_file};
 use anyhow::Result;
 use gearopt::input::{DesignForm, StiffnessSpec};
@@ -19,12 +19,13 @@ pub struct Args {
     #[command(flatten)]
     set: SetArgs,
     /// Only this stage (1 or 2); both when omitted.
-    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=2))]
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=2), allow_negative_numbers = true)]
     stage: Option<u8>,
     /// Print JSON: one object with `--stage`, else `{"stages": [...]}`.
     #[arg(long)]
     json: bool,
-    /// Write the curve over one mesh cycle to this CSV file.
+    /// Write the curve over one mesh cycle to this CSV file (`-`: to
+    /// standard output, in place of the table).
     #[arg(long)]
     csv: Option<PathBuf>,
 }
@@ -76,6 +77,7 @@ fn shape_name(spec: &StiffnessSpec) -> &'static str {
 pub fn run(a: Args) -> Result<()> {
     let design = design_or_builtin(a.design.as_deref(), &a.set)?;
     let train = train_from_design(&design)?;
+    let csv_only = csv_flag(a.csv.as_deref(), a.json)?;
     let (spec, stages): (&StiffnessSpec, Option<[StageReport; 2]>) = match &design.form {
         DesignForm::Dimensionless(d) => (&d.stiffness, None),
         DesignForm::Physical(p) => (&p.stiffness, Some(physical_stages(design.teeth, p)?)),
@@ -172,6 +174,9 @@ pub fn run(a: Args) -> Result<()> {
         ];
         write_file(path, &csv(&header, rows).replace("NaN", ""))?;
     }
+    if csv_only {
+        return Ok(());
+    }
     if a.json {
         #[derive(Serialize)]
         struct All<'a> {
@@ -185,54 +190,57 @@ pub fn run(a: Args) -> Result<()> {
                 stages: &outs,
             })?,
         };
-        print!("{text}");
+        out!("{text}")?;
         return Ok(());
     }
-    println!("Mesh stiffness of {}", design.name);
+    outln!("Mesh stiffness of {}", design.name)?;
     for o in &outs {
-        println!(
+        outln!(
             "\nstage {} ({}/{} teeth), shape {}:",
-            o.stage, o.teeth[0], o.teeth[1], o.shape
-        );
+            o.stage,
+            o.teeth[0],
+            o.teeth[1],
+            o.shape
+        )?;
         if o.contact_ratio.is_finite() {
-            println!("  contact ratio                 {}", num(o.contact_ratio));
+            outln!("  contact ratio                 {}", num(o.contact_ratio))?;
         }
         if let (Some(r), Some(iso)) = (&o.mesh_stiffness, o.iso6336_c_gamma_alpha) {
-            println!(
+            outln!(
                 "  potential energy, N/m         mean {}  min {}  max {}",
                 num(r.mean),
                 num(r.min),
                 num(r.max)
-            );
-            println!(
+            )?;
+            outln!(
                 "  single pair at pitch point    {} N/m",
                 num(o.single_pair_at_pitch.unwrap_or(f64::NAN))
-            );
-            println!(
+            )?;
+            outln!(
                 "  ISO 6336-1 c_gamma_alpha      {} N/(mm um) = {} N/m; PE mean / ISO = {}",
                 num(o.iso6336_c_gamma_alpha_n_per_mm_um.unwrap_or(f64::NAN)),
                 num(iso),
                 num(r.mean / iso)
-            );
+            )?;
         }
-        println!(
+        outln!(
             "  Fourier series, S = {} (relative to the mean):",
             o.harmonics
-        );
+        )?;
         for (s, (ca, cb)) in o.fourier.a.iter().zip(&o.fourier.b).enumerate() {
-            println!(
+            outln!(
                 "    s = {:>2}  a = {:>12}  b = {:>12}",
                 s + 1,
                 num(*ca),
                 num(*cb)
-            );
+            )?;
         }
-        println!(
+        outln!(
             "  RMS error of the S-term fit   {} of the mean",
             num(o.fourier_rms_error)
-        );
+        )?;
         for w in &o.warnings {
-            println!("  warning: {w}");
+            outln!("  warning: {w}")?;
         }
     }
     Ok(())

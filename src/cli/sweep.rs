@@ -2,9 +2,9 @@
 //! and the phasing benefit.
 
 use super::common::{NumericsArgs, SetArgs, SpeedRangeArgs, parse_range, progress_bar, speed_rpm};
-use super::output::{json, num};
+use super::output::{json, num, out, outln};
 use super::{design_or_builtin, input_error, write_file};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use gearopt::analysis::sweep::{Decline, Direction, Sweep, SweepPoint, decline, sweep};
 use gearopt::model::GearTrain;
 use gearopt::model::build::{settings_from, train_from_design};
@@ -61,7 +61,7 @@ pub struct DeclineArgs {
     #[command(flatten)]
     speed: SpeedRangeArgs,
     /// Number of phi2 values evenly over [0, Phi_2).
-    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(2..=100_000))]
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(2..=100_000), allow_negative_numbers = true)]
     phi2_points: u32,
     /// Output folder for the CSV and SVG files (created if missing).
     #[arg(long, default_value = "gearopt-out/decline")]
@@ -75,15 +75,10 @@ pub struct DeclineArgs {
     json: bool,
 }
 
-/// Create the output folder.
+/// Create the `--out` folder and check that it takes files, before the
+/// computation: a usage error naming `--out` otherwise.
 pub(crate) fn out_dir(dir: &Path) -> Result<()> {
-    if dir.exists() && !dir.is_dir() {
-        return Err(input_error(format!(
-            "--out {} exists and is not a folder",
-            dir.display()
-        )));
-    }
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))
+    super::output::check_dir("--out", dir)
 }
 
 fn direction_name(d: Direction) -> &'static str {
@@ -192,37 +187,46 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
                 speed_rpm: speed_rpm(&train, p.omega1),
             })
             .collect();
-        print!(
+        out!(
             "{}",
             json(&Out {
                 design: &design.name,
                 points
             })?
-        );
+        )?;
         return Ok(());
     }
     let physical = train.physical.is_some();
-    println!(
+    outln!(
         "Sweep of {} ({} points; files in {})",
         design.name,
         points.len(),
         a.out.display()
-    );
+    )?;
     let rpm_head = if physical {
         format!(" {:>9}", "rpm")
     } else {
         String::new()
     };
-    println!(
+    outln!(
         "  {:>9}{rpm_head} {:>7} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>8}",
-        "Omega1", "phi2", "branch", "q1", "q2", "q3", "q1'", "q2'", "q3'", "period"
-    );
+        "Omega1",
+        "phi2",
+        "branch",
+        "q1",
+        "q2",
+        "q3",
+        "q1'",
+        "q2'",
+        "q3'",
+        "period"
+    )?;
     for p in &points {
         let r = p.rms.to_array().map(num);
         let rpm = speed_rpm(&train, p.omega1)
             .map(|v| format!(" {:>9}", num(v)))
             .unwrap_or_default();
-        println!(
+        outln!(
             "  {:>9}{rpm} {:>7} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>8}",
             num(p.omega1),
             num(p.phi2),
@@ -234,10 +238,10 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
             r[4],
             r[5],
             p.period.to_string()
-        );
+        )?;
     }
     if mode == Sweep::Both {
-        print_hysteresis(&train, &phis, &points);
+        print_hysteresis(&train, &phis, &points)?;
     }
     Ok(())
 }
@@ -269,15 +273,15 @@ fn branch_pairs(points: &[SweepPoint], phi2: f64) -> Vec<(f64, f64, f64)> {
 }
 
 /// Speeds where the up and down branches differ (coexisting solutions), per phi2.
-fn print_hysteresis(train: &GearTrain, phis: &[f64], points: &[SweepPoint]) {
+fn print_hysteresis(train: &GearTrain, phis: &[f64], points: &[SweepPoint]) -> Result<()> {
     const JUMP_PCT: f64 = 1.0;
     let speed = |w: f64| match speed_rpm(train, w) {
         Some(rpm) => format!("{} ({} rpm)", num(w), num(rpm)),
         None => num(w),
     };
-    println!(
+    outln!(
         "  up vs down (RMS q1'), per phi2: largest difference, and the speeds where they differ by > {JUMP_PCT} %"
-    );
+    )?;
     for &phi in phis {
         let pairs = branch_pairs(points, phi);
         let Some(&(w_max, u, d)) = pairs
@@ -302,13 +306,14 @@ fn print_hysteresis(train: &GearTrain, phis: &[f64], points: &[SweepPoint]) {
             }
             _ => "none: a single branch".into(),
         };
-        println!(
+        outln!(
             "    phi2 = {:<8} {:>9} % at {:<24} apart: {band}",
             num(phi),
             num(rel_diff_pct(u, d)),
             speed(w_max)
-        );
+        )?;
     }
+    Ok(())
 }
 
 fn decline_csv(train: &GearTrain, rows: &[Decline]) -> String {
@@ -388,22 +393,22 @@ pub fn run_decline(a: DeclineArgs, quiet: bool) -> Result<()> {
                 })
                 .collect(),
         };
-        print!("{}", json(&out)?);
+        out!("{}", json(&out)?)?;
         return Ok(());
     }
-    println!(
+    outln!(
         "Phasing benefit for {} over phi2 in [0, {}) ({} values; files in {})",
         design.name,
         num(train.phasing().phasing_range),
         n,
         a.out.display()
-    );
+    )?;
     let rpm_head = if train.physical.is_some() {
         format!(" {:>9}", "rpm")
     } else {
         String::new()
     };
-    println!(
+    outln!(
         "  {:>9}{rpm_head} {:>12} {:>10} {:>10} {:>12} {:>12} {:>12}",
         "Omega1",
         "decline q1'",
@@ -412,12 +417,12 @@ pub fn run_decline(a: DeclineArgs, quiet: bool) -> Result<()> {
         "vs phi2=0",
         "decline q2'",
         "decline q3'"
-    );
+    )?;
     for r in &rows {
         let rpm = speed_rpm(&train, r.omega1)
             .map(|v| format!(" {:>9}", num(v)))
             .unwrap_or_default();
-        println!(
+        outln!(
             "  {:>9}{rpm} {:>11}% {:>10} {:>10} {:>11}% {:>11}% {:>11}%",
             num(r.omega1),
             num(r.dq1.decline_pct),
@@ -426,7 +431,7 @@ pub fn run_decline(a: DeclineArgs, quiet: bool) -> Result<()> {
             num(r.dq1.gain_vs_zero_pct),
             num(r.dq2.decline_pct),
             num(r.dq3.decline_pct)
-        );
+        )?;
     }
     Ok(())
 }
