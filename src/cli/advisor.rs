@@ -127,7 +127,8 @@ fn count(s: &str) -> Result<usize, String> {
 pub struct EnumerateArgs {
     #[command(flatten)]
     e: EnumArgs,
-    /// Print at most this many sets (best ratio first); all when omitted.
+    /// Print at most this many sets (best ratio first); when omitted, the
+    /// table shows the first 40 and `--json` all of them.
     #[arg(long, value_parser = count, allow_negative_numbers = true)]
     limit: Option<usize>,
     /// Print JSON (a list of objects) instead of a table.
@@ -209,7 +210,7 @@ pub struct RecommendArgs {
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=1000), allow_negative_numbers = true)]
     references: u32,
     /// Markdown report to write (figures beside it).
-    #[arg(long, default_value = "reports/recommendation.md")]
+    #[arg(long, default_value = "gearopt-out/recommendation.md")]
     out: PathBuf,
     /// Print JSON `{"candidates": [...]}` in rank order instead of a table.
     #[arg(long)]

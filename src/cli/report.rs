@@ -5,7 +5,7 @@ use super::output::errln;
 use super::{design_or_builtin, input_error, write_file};
 use anyhow::Result;
 use gearopt::model::build::{settings_from, train_from_design};
-use gearopt::report::review::design_review;
+use gearopt::report::review::design_review_with_check;
 use std::path::{Path, PathBuf};
 
 /// Flags of `gearopt report`.
@@ -16,18 +16,23 @@ pub struct Args {
     #[command(flatten)]
     set: super::common::SetArgs,
     /// The Markdown report to write; its figures go beside it.
-    #[arg(long, default_value = "reports/review.md")]
+    #[arg(long, default_value = "gearopt-out/review.md")]
     out: PathBuf,
     #[command(flatten)]
     numerics: NumericsArgs,
+    /// Also print the report's data as JSON on stdout: `{"report", "files",
+    /// "check"}` (`check` as `gearopt check --json`).
+    #[arg(long)]
+    json: bool,
 }
 
 /// The command line as typed, for report footers (program name normalised).
 pub fn command_line() -> String {
     let mut args = std::env::args();
     args.next();
+    // Presentation-only flags do not change the result (nor its hash).
     std::iter::once("gearopt".to_string())
-        .chain(args)
+        .chain(args.filter(|a| a != "--quiet" && a != "--json"))
         .collect::<Vec<_>>()
         .join(" ")
 }
@@ -70,13 +75,28 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     pb.set_length(gearopt::design::check::work_estimate(
         &design, &train, &settings,
     ));
-    let files = design_review(&design, &train, &settings, &command_line(), &stem, &|n| {
-        pb.inc(n)
-    })?;
+    let (files, check) =
+        design_review_with_check(&design, &train, &settings, &command_line(), &stem, &|n| {
+            pb.inc(n)
+        })?;
     pb.finish_and_clear();
     // Figures first, the Markdown last.
     for f in &files {
         write_file(&dir.join(&f.name), &f.text)?;
+    }
+    if a.json {
+        #[derive(serde::Serialize)]
+        struct Out<'a> {
+            report: String,
+            files: Vec<&'a str>,
+            check: &'a gearopt::design::check::CheckReport,
+        }
+        let out = Out {
+            report: a.out.display().to_string(),
+            files: files.iter().map(|f| f.name.as_str()).collect(),
+            check: &check,
+        };
+        super::output::out!("{}", super::output::json(&out)?)?;
     }
     if !quiet {
         errln!(

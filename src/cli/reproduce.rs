@@ -13,11 +13,14 @@ use std::time::Instant;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Output folder of the report (README.md and SVG figures).
-    #[arg(long, default_value = "reports/paper")]
+    #[arg(long, default_value = "gearopt-out/paper")]
     out: PathBuf,
     /// Read the design files from this folder instead of the copies built into the binary.
     #[arg(long)]
     designs: Option<PathBuf>,
+    /// Print the written files as JSON on stdout: `{"out", "files"}`.
+    #[arg(long)]
+    json: bool,
 }
 
 /// Run `gearopt reproduce`.
@@ -36,6 +39,11 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     // Figures first, the README last: a report never points at missing figures.
     for f in &files {
         write_file(&a.out.join(&f.name), &f.text)?;
+    }
+    if a.json {
+        let names: Vec<&str> = files.iter().map(|f| f.name.as_str()).collect();
+        let v = serde_json::json!({ "out": a.out.display().to_string(), "files": names });
+        super::output::out!("{}", super::output::json(&v)?)?;
     }
     if !quiet {
         errln!(

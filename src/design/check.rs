@@ -627,6 +627,13 @@ pub fn check_design_with(
         hysteresis,
         at_optimum,
         decision: match &rating {
+            Some(r) if r.pass && !r.flags.is_empty() => format!(
+                "{decision} The gears pass their ISO 6336 rating with the model's dynamic factor \
+                 (up to {:.2} / {:.2}), but: {}.",
+                loads.dynamic_factor[0],
+                loads.dynamic_factor[1],
+                r.flags.join("; ")
+            ),
             Some(r) if !r.pass => format!(
                 "{decision} The gears do not pass their ISO 6336 rating with the model's dynamic factor \
                  (up to {:.2} / {:.2}): {}.",

@@ -227,6 +227,34 @@ impl EnumerateSettings {
         }
         check_range("min_contact_ratio", self.min_contact_ratio, 1.0, 2.5)?;
         check_range("pressure_angle_deg", self.pressure_angle_deg, 10.0, 35.0)?;
+        self.check_reachable()
+    }
+
+    /// The target band `I (1 +/- tolerance)` must meet the overall ratios
+    /// the bounds allow: each stage ratio lies in `[max(lo_u, lo_z / hi_z),
+    /// min(hi_u, hi_z / lo_z)]`, so the overall ratio lies within that
+    /// interval squared.
+    fn check_reachable(&self) -> Result<()> {
+        let (zlo, zhi) = (f64::from(self.teeth.0), f64::from(self.teeth.1));
+        let (ulo, uhi) = self.stage_ratio;
+        let (smin, smax) = (ulo.max(zlo / zhi), uhi.min(zhi / zlo));
+        let target = self.ratio.num as f64 / self.ratio.den as f64;
+        let t = self.tolerance.num as f64 / self.tolerance.den as f64;
+        let (lo, hi) = (target * (1.0 - t), target * (1.0 + t));
+        if smin > smax || hi < smin * smin || lo > smax * smax {
+            return Err(Error::invalid(
+                "ratio",
+                self.ratio,
+                format!(
+                    "a ratio the bounds can reach: stage ratios {:.4}..{:.4} (stage_ratio [{ulo}, {uhi}], \
+                     teeth [{zlo}, {zhi}]) give overall ratios {:.4}..{:.4}",
+                    smin,
+                    smax,
+                    smin * smin,
+                    smax * smax
+                ),
+            ));
+        }
         Ok(())
     }
 }
@@ -723,6 +751,24 @@ mod tests {
             assert_eq!(field(enumerate(&s).unwrap_err()), want, "{s:?}");
         }
         assert!(base.check().is_ok());
+        // Regression: ratio 60 with stage ratios up to 7 gave an empty
+        // result (and an empty report) instead of naming the reachable range.
+        let mut s = settings("60");
+        match enumerate(&s).unwrap_err() {
+            Error::Invalid {
+                field, expected, ..
+            } => {
+                assert_eq!(field, "ratio");
+                assert!(expected.contains("1.0000..49.0000"), "{expected}");
+            }
+            other => panic!("{other}"),
+        }
+        s.stage_ratio = (1.0, 8.0);
+        assert!(s.check().is_ok());
+        assert!(settings("49").check().is_ok());
+        let mut s = settings("2.57");
+        s.stage_ratio = (1.0, 1.5);
+        assert_eq!(field(s.check().unwrap_err()), "ratio");
     }
 
     #[test]

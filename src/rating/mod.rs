@@ -514,11 +514,20 @@ pub fn rate_stage(input: &RatingInput) -> Result<StageRating> {
         .min_by(|a, b| (a.3 / a.4).total_cmp(&(b.3 / b.4)))
         .copied()
         .unwrap_or(checks[0]);
+    // Two decimals, or as many as it takes to tell the factor from its
+    // minimum (0.9996 is not "1.00 < 1.0").
+    let decimals = (2..=6)
+        .find(|&d| {
+            let p = 10f64.powi(d);
+            ((worst.3 * p).round() - worst.4 * p).abs() >= 1.0 || worst.3 == worst.4
+        })
+        .unwrap_or(6) as usize;
     let binding = format!(
-        "{}, {}, {} = {:.2} {} {}",
+        "{}, {}, {} = {:.*} {} {}",
         worst.0,
         worst.1,
         worst.2,
+        decimals,
         worst.3,
         if worst.3 >= worst.4 { ">=" } else { "<" },
         fmt_min(worst.4)

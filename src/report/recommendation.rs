@@ -59,7 +59,7 @@ pub fn recommendation_report(
             let _ = writeln!(
                 md,
                 "## Decision\n\nChoose rank 1, teeth {}/{}/{}/{} (modules {} / {} mm, face widths {} / {} mm, {} kg): \
-                 the lowest vibration of the {} analysed sets{} at the mounting a reviewer would use. {}\n",
+                 the lowest vibration at the mounting a reviewer would use of the {}. {}\n",
                 c.teeth[0],
                 c.teeth[1],
                 c.teeth[2],
@@ -69,11 +69,14 @@ pub fn recommendation_report(
                 f(c.face_width_mm[0], 1),
                 f(c.face_width_mm[1], 1),
                 f(c.mass_kg, 2),
-                rec.candidates.len(),
                 if c.rating.is_some() {
-                    " that pass their ISO 6336 rating with the model's dynamic factor"
+                    format!(
+                        "{} of {} analysed sets that pass their ISO 6336 rating with the model's dynamic factor",
+                        rec.candidates.iter().filter(|c| passes(c)).count(),
+                        rec.candidates.len()
+                    )
                 } else {
-                    ""
+                    format!("{} analysed sets", rec.candidates.len())
                 },
                 c.decision
             );
@@ -117,34 +120,36 @@ pub fn recommendation_report(
     let _ = writeln!(
         md,
         "Base design: {} (material, torque, speed band, limits, mesh and shaft data).\n",
-        base.name
+        super::md_text(&base.name)
     );
     if let DesignForm::Physical(p) = &base.form {
         let band = base.operating.speed_rpm.unwrap_or([0.0, 0.0]);
+        let l = crate::design::recommend::sizing_limits(&base.limits, p);
+        let stresses = if base.rating.is_some() {
+            String::new()
+        } else {
+            format!(
+                "allowable bending {} MPa, contact {} MPa, load factor {}, ",
+                l.allowable_bending_mpa, l.allowable_contact_mpa, l.load_factor
+            )
+        };
         let _ = writeln!(
             md,
             "Input torque {} N m, speed band {}-{} rpm, material E = {} MPa, density {} kg/m^3. Limits: \
-             allowable bending {} MPa, contact {} MPa, load factor {}, b/m {:?}, module {:?} mm, face width \
-             {:?} mm, centre distance per stage {} (from the base design's [limits]; gearopt defaults where absent).\n",
+             {stresses}b/m [{}, {}], module [{}, {}] mm, face width [{}, {}] mm, centre distance per stage {} (from \
+             the base design's [limits]; gearopt defaults where absent).\n",
             p.torque_nm,
             f(band[0], 0),
             f(band[1], 0),
             p.material.youngs_modulus_mpa,
             p.material.density_kg_m3,
-            base.limits
-                .allowable_bending_mpa
-                .map_or("default".into(), |v| v.to_string()),
-            base.limits
-                .allowable_contact_mpa
-                .map_or("default".into(), |v| v.to_string()),
-            base.limits
-                .load_factor
-                .map_or("default".into(), |v| v.to_string()),
-            base.limits.face_width_to_module.unwrap_or([6.0, 14.0]),
-            base.limits.module_mm.unwrap_or([0.5, 20.0]),
-            base.limits.face_width_mm.unwrap_or([5.0, 200.0]),
-            base.limits
-                .centre_distance_max_mm
+            l.face_width_to_module.0,
+            l.face_width_to_module.1,
+            l.module_mm.0,
+            l.module_mm.1,
+            l.face_width_mm.0,
+            l.face_width_mm.1,
+            l.centre_distance_max_mm
                 .map_or("unlimited".into(), |v| format!("<= {v} mm")),
         );
     }
@@ -258,9 +263,11 @@ pub fn recommendation_report(
             match &c.sizing_loop {
                 None => "-".to_string(),
                 Some(l) if l.converged => format!(
-                    "converged ({} sizings, {} checks)",
+                    "converged ({} sizing{}, {} full check{})",
                     l.steps.len(),
-                    l.full_checks
+                    if l.steps.len() == 1 { "" } else { "s" },
+                    l.full_checks,
+                    if l.full_checks == 1 { "" } else { "s" }
                 ),
                 Some(l) => format!("**not converged**: {}", l.outcome),
             }

@@ -19,8 +19,15 @@ pub const C_M: f64 = 0.8;
 /// Gear blank factor `C_R = 1` (solid blanks, no web).
 pub const C_R: f64 = 1.0;
 /// Basic rack factor `C_B = [1 + 0.5 (1.2 - h_fP/m)] [1 - 0.02 (20 - alpha_deg)]`
-/// = 0.975 for the standard rack `h_fP = 1.25 m`, 20 deg (used as a constant).
-pub const C_B: f64 = 0.975;
+/// of the standard rack `h_fP = 1.25 m` at pressure angle `alpha` (deg): 0.975
+/// at 20 deg (ISO 6336-1; the same as the rating's
+/// `rating::factors::basic_rack_factor_c_b`).
+pub fn c_b(pressure_angle_deg: f64) -> f64 {
+    crate::rating::factors::basic_rack_factor_c_b(
+        crate::geometry::DEDENDUM_COEFF,
+        pressure_angle_deg,
+    )
+}
 
 /// ISO 6336-1 method B stiffness of one spur mesh.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -55,7 +62,7 @@ pub fn q_prime(z: [f64; 2], x: [f64; 2]) -> f64 {
 }
 
 /// ISO 6336-1 method B for `mesh` with face width `face_width_mm` (mm, > 0),
-/// using the module constants [`C_M`], [`C_R`], [`C_B`] and the mesh's own
+/// using the module constants [`C_M`], [`C_R`], [`c_b`] of the pressure angle and the mesh's own
 /// profile shifts and contact ratio.
 pub fn method_b(mesh: &Mesh, face_width_mm: f64) -> Result<IsoStiffness> {
     check_positive("face_width_mm", face_width_mm)?;
@@ -65,7 +72,8 @@ pub fn method_b(mesh: &Mesh, face_width_mm: f64) -> Result<IsoStiffness> {
     );
     check_positive("q_prime", q_prime)?;
     let c_prime_th = 1.0 / q_prime;
-    let c_prime = c_prime_th * C_M * C_R * C_B; // cos(beta) = 1 for spur gears
+    // cos(beta) = 1 for spur gears.
+    let c_prime = c_prime_th * C_M * C_R * c_b(mesh.pinion.pressure_angle_rad.to_degrees());
     let c_gamma_alpha = c_prime * (0.75 * mesh.contact_ratio + 0.25);
     Ok(IsoStiffness {
         q_prime,
@@ -81,6 +89,28 @@ mod tests {
     use super::*;
     use crate::geometry::Gear;
     use approx::assert_relative_eq;
+
+    /// Regression: `C_B` was the 20 deg constant 0.975 at any pressure
+    /// angle; ISO 6336-1 gives `0.975 (1 - 0.02 (20 - alpha))`.
+    #[test]
+    fn basic_rack_factor_follows_the_pressure_angle() {
+        assert_relative_eq!(c_b(20.0), 0.975, epsilon = 1e-12);
+        assert_relative_eq!(c_b(25.0), 0.975 * 1.1, epsilon = 1e-12);
+        let mesh = |alpha| {
+            Mesh::new(
+                Gear::new(30, 2.0, alpha, 0.0).unwrap(),
+                Gear::new(45, 2.0, alpha, 0.0).unwrap(),
+            )
+            .unwrap()
+        };
+        let (a, b) = (
+            method_b(&mesh(20.0), 20.0).unwrap(),
+            method_b(&mesh(25.0), 20.0).unwrap(),
+        );
+        // Same q' (teeth and shifts), C_B 10 % larger at 25 deg.
+        assert_relative_eq!(a.q_prime, b.q_prime);
+        assert_relative_eq!(b.c_prime / a.c_prime, 1.1, epsilon = 1e-12);
+    }
 
     #[test]
     fn hand_computation_21_40() {

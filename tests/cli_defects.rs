@@ -1,0 +1,190 @@
+//! Regression tests for defects of issue 9 found by a new user: each failed
+//! before its fix.
+
+use assert_cmd::Command;
+use std::path::Path;
+
+fn gearopt() -> Command {
+    Command::cargo_bin("gearopt").unwrap()
+}
+
+fn ev_text() -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/ev-reducer.toml"))
+        .unwrap()
+}
+
+/// `report` on a fixed-speed design failed with an internal plotting error
+/// (`invalid xs[1] = 1500`).
+#[test]
+fn report_on_a_fixed_speed_design() {
+    let dir = tempfile::tempdir().unwrap();
+    let design = dir.path().join("fixed.toml");
+    std::fs::write(
+        &design,
+        ev_text().replace(
+            "input_speed_rpm = [2000.0, 16000.0]",
+            "input_speed_rpm = [1500.0, 1500.0]",
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("rev.md");
+    gearopt()
+        .args([
+            "report",
+            design.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .assert()
+        .success();
+    let md = std::fs::read_to_string(&out).unwrap();
+    assert!(md.contains("One operating speed"), "{md}");
+    assert!(md.starts_with("# "), "{md}");
+}
+
+/// The input hash (and the command printed in the report) changed when only
+/// `--quiet` was added.
+#[test]
+fn quiet_does_not_change_the_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let design = dir.path().join("fixed.toml");
+    std::fs::write(
+        &design,
+        ev_text().replace(
+            "input_speed_rpm = [2000.0, 16000.0]",
+            "input_speed_rpm = [1500.0, 1500.0]",
+        ),
+    )
+    .unwrap();
+    let run = |quiet: bool| {
+        let out = dir.path().join("rev.md");
+        let mut cmd = gearopt();
+        cmd.args([
+            "report",
+            design.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        if quiet {
+            cmd.arg("--quiet");
+        }
+        cmd.assert().success();
+        std::fs::read(&out).unwrap()
+    };
+    assert_eq!(run(false), run(true));
+}
+
+/// `recommend --ratio 60` wrote an empty report with exit 0: 7 x 7 = 49 is
+/// the largest ratio the default stage bounds allow.
+#[test]
+fn unreachable_ratio_is_an_input_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rec.md");
+    let o = gearopt()
+        .args([
+            "recommend",
+            "--ratio",
+            "60",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("ratio") && err.contains("49.0000"), "{err}");
+    assert!(!out.exists());
+    let o = gearopt()
+        .args(["enumerate", "--ratio", "60"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
+
+/// The default outputs go to the untracked `gearopt-out/`, not over the
+/// committed example reports.
+#[test]
+fn default_outputs_are_untracked() {
+    for cmd in ["recommend", "report", "reproduce"] {
+        let o = gearopt().args([cmd, "--help"]).output().unwrap();
+        let help = String::from_utf8_lossy(&o.stdout);
+        assert!(help.contains("[default: gearopt-out/"), "{cmd}: {help}");
+    }
+    let ignore =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(".gitignore")).unwrap();
+    assert!(ignore.lines().any(|l| l.trim() == "/gearopt-out/"));
+}
+
+/// The README promised `--json` on every command that prints results;
+/// `report` rejected it.
+#[test]
+fn report_prints_its_data_as_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let design = dir.path().join("fixed.toml");
+    std::fs::write(
+        &design,
+        ev_text().replace(
+            "input_speed_rpm = [2000.0, 16000.0]",
+            "input_speed_rpm = [1500.0, 1500.0]",
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("rev.md");
+    let o = gearopt()
+        .args([
+            "report",
+            design.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["report"], out.to_str().unwrap());
+    assert!(v["files"].as_array().unwrap().iter().any(|f| f == "rev.md"));
+    assert!(v["check"]["decision"].is_string());
+    assert!(v["check"]["rating"]["stages"].is_array());
+    // The data is the report's: the same decision as its first section.
+    let md = std::fs::read_to_string(&out).unwrap();
+    assert!(md.contains(v["check"]["decision"].as_str().unwrap()));
+}
+
+/// A design name went raw into the Markdown (a newline and HTML became a
+/// heading and markup).
+#[test]
+fn design_names_are_escaped_in_reports() {
+    let dir = tempfile::tempdir().unwrap();
+    let design = dir.path().join("fixed.toml");
+    std::fs::write(
+        &design,
+        ev_text()
+            .replace(
+                "input_speed_rpm = [2000.0, 16000.0]",
+                "input_speed_rpm = [1500.0, 1500.0]",
+            )
+            .replace(
+                "name = \"EV reducer, 2 stages, 120 N m, 2000-16000 rpm\"",
+                "name = \"EV\\n# <img src=x onerror=alert(1)>\"",
+            ),
+    )
+    .unwrap();
+    let out = dir.path().join("rev.md");
+    gearopt()
+        .args([
+            "report",
+            design.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .assert()
+        .success();
+    let md = std::fs::read_to_string(&out).unwrap();
+    assert!(!md.contains("<img"), "{md}");
+    assert!(md.starts_with("# Design review: EV \\# &lt;img"), "{md}");
+}
