@@ -63,6 +63,12 @@ pub const DEFAULT_MEASURE_PERIODS: u32 = 50;
 pub const MEASURE_PERIODS_RANGE: (u32, u32) = (1, 1_000_000);
 /// Default relative tolerance of the automatic transient.
 pub const DEFAULT_TRANSIENT_TOL: f64 = 1e-6;
+/// Valid range of `transient_tol`: below 1e-12 the Poincare points cannot
+/// be told apart from rounding, so the transient could never converge and
+/// every automatic transient would run to its cap.
+pub const TRANSIENT_TOL_RANGE: (f64, f64) = (1e-12, 0.1);
+/// Largest design file read, bytes.
+pub use crate::analysis::budget::MAX_DESIGN_FILE_BYTES;
 /// Default cap of the automatic transient, in Tp.
 pub const DEFAULT_TRANSIENT_CAP_PERIODS: u32 = 3000;
 /// Valid range of `transient_cap_periods`, in Tp.
@@ -457,7 +463,7 @@ pub struct Numerics {
     /// Measurement window, in Tp, in [1, 1_000_000]. Default 50.
     pub measure_periods: u32,
     /// Relative tolerance the automatic transient decays to (integrates at
-    /// least ln(1/tol)/sigma), in (0, 0.1]. Default 1e-6.
+    /// least ln(1/tol)/sigma), in [1e-12, 0.1]. Default 1e-6.
     pub transient_tol: f64,
     /// Upper limit of the automatic transient, in Tp, in [1, 10_000_000].
     /// Default 3000.
@@ -476,12 +482,41 @@ pub use crate::design::objective::Directions;
 
 /// Read, parse and check a design file.
 pub fn load_design(path: &Path) -> Result<Design> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+    let text = read_design_text(path)?;
+    parse_design(&text, path)
+}
+
+/// The text of the design file `path`, read with a bound: a regular file
+/// (through links) of at most [`MAX_DESIGN_FILE_BYTES`]; anything else
+/// (a device such as `/dev/urandom`, a FIFO, a folder, a larger file) is
+/// an [`Error::Io`] naming the path, found before reading.
+pub fn read_design_text(path: &Path) -> Result<String> {
+    use std::io::Read as _;
+    let io = |source| Error::Io {
         action: "reading",
         path: path.to_path_buf(),
         source,
-    })?;
-    parse_design(&text, path)
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    let limit = format!("a design file is a regular file of at most {MAX_DESIGN_FILE_BYTES} bytes");
+    if !meta.is_file() {
+        return Err(io(std::io::Error::other(format!(
+            "not a regular file ({limit})"
+        ))));
+    }
+    let mut text = String::new();
+    let file = std::fs::File::open(path).map_err(io)?;
+    // Bounded also when the size lies (procfs) or grows while read.
+    file.take(MAX_DESIGN_FILE_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(io)?;
+    if meta.len() > MAX_DESIGN_FILE_BYTES || text.len() as u64 > MAX_DESIGN_FILE_BYTES {
+        return Err(io(std::io::Error::other(format!(
+            "{} bytes or more ({limit})",
+            meta.len().max(text.len() as u64)
+        ))));
+    }
+    Ok(text)
 }
 
 /// Parse and check design text; `origin` is only used in error messages.
@@ -635,11 +670,7 @@ fn parse_override_value(text: &str) -> std::result::Result<toml::Value, String> 
 
 /// [`load_design`] with overrides applied in order (later ones win).
 pub fn load_design_with(path: &Path, overrides: &[DesignOverride]) -> Result<Design> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        action: "reading",
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = read_design_text(path)?;
     parse_design_with(&text, path, overrides)
 }
 
@@ -1903,7 +1934,19 @@ fn check_numerics(raw: Option<RawNumerics>, physical: bool) -> Result<Numerics> 
         },
         transient_tol: match n.transient_tol {
             None => DEFAULT_TRANSIENT_TOL,
-            Some(v) => check_interval("numerics.transient_tol", v, (0.0, false), (0.1, true))?,
+            Some(v)
+                if v.is_finite()
+                    && (TRANSIENT_TOL_RANGE.0..=TRANSIENT_TOL_RANGE.1).contains(&v) =>
+            {
+                v
+            }
+            Some(v) => {
+                return Err(Error::invalid(
+                    "numerics.transient_tol",
+                    format!("{v:e}"),
+                    "a number in [1e-12, 0.1] (below 1e-12 the transient cannot be told from rounding)",
+                ));
+            }
         },
         transient_cap_periods: match n.transient_cap_periods {
             None => DEFAULT_TRANSIENT_CAP_PERIODS,

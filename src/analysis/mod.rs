@@ -1,7 +1,9 @@
 //! Responses of the gear model: steady-state simulation with transient
-//! control, RMS and contact statistics, Poincare points and period labels.
+//! control, RMS and contact statistics, Poincare points and period labels;
+//! work estimates and budgets ([`budget`]).
 
 pub mod bifurcation;
+pub mod budget;
 pub mod lyapunov;
 pub mod response;
 pub mod sweep;

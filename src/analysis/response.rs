@@ -20,7 +20,9 @@ use std::f64::consts::PI;
 pub enum StepsPerPeriod {
     /// Exactly this many.
     Fixed(u32),
-    /// The smallest integer >= 200 with `h <= T_nat_min / 50` (MODEL.md section 5).
+    /// The smallest integer >= 200 with `h <= T_nat_min / 50` (MODEL.md
+    /// section 5), at most 100,000; a design that needs more is an input
+    /// error (see [`Plan::new`]).
     Auto,
 }
 
@@ -243,6 +245,19 @@ impl History {
     ];
 }
 
+/// Receiver of the time history of a measurement window, one row per step
+/// (a [`History`] keeps them; a writer can stream them out).
+pub trait HistorySink {
+    /// One row `[tau, q1, q2, q3, q1', q2', q3', w1, w2]` ([`History::COLUMNS`]).
+    fn row(&mut self, row: &[f64; 9]);
+}
+
+impl HistorySink for History {
+    fn row(&mut self, row: &[f64; 9]) {
+        self.rows.push(*row);
+    }
+}
+
 /// Resolved step and window sizes of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Plan {
@@ -257,21 +272,33 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// Resolve the step for `omega1`.
+    /// Resolve the step for `omega1`. The automatic rule never exceeds
+    /// [`super::budget::MAX_STEPS_PER_PERIOD`]: a design whose physics needs
+    /// more is an input error naming the speed and the inputs behind it.
     pub fn new(train: &GearTrain, omega1: f64, settings: &SimSettings) -> Result<Plan> {
+        Self::with_modal(train, &train.coefficients().modal(), omega1, settings)
+    }
+
+    /// [`Plan::new`] with the train's modal facts already computed.
+    pub fn with_modal(
+        train: &GearTrain,
+        modal: &crate::model::Modal,
+        omega1: f64,
+        settings: &SimSettings,
+    ) -> Result<Plan> {
         if !(omega1.is_finite() && omega1 > 0.0 && omega1 <= 100.0) {
             return Err(Error::invalid("omega1", omega1, "a number in (0, 100]"));
         }
-        let modal = train.coefficients().modal();
         let n_p = match settings.steps_per_period {
             StepsPerPeriod::Fixed(n) => n,
             StepsPerPeriod::Auto => {
                 let need = (50.0 * modal.max_natural_frequency / omega1).ceil();
-                if need > 1e7 {
-                    return Err(Error::invalid(
-                        "omega1",
+                if !need.is_finite() || need > super::budget::MAX_STEPS_PER_PERIOD as f64 {
+                    return Err(super::budget::auto_steps_error(
+                        train,
                         omega1,
-                        "a speed high enough that a mesh period needs < 1e7 steps",
+                        modal.max_natural_frequency,
+                        need,
                     ));
                 }
                 (need as u32).max(200)
@@ -618,7 +645,7 @@ pub fn simulate(
     phi2: f64,
     settings: &SimSettings,
     y0: &[f64; 6],
-    history: Option<&mut History>,
+    history: Option<&mut dyn HistorySink>,
 ) -> Result<Response> {
     if !(phi2.is_finite() && (0.0..1.0).contains(&phi2)) {
         return Err(Error::invalid("phi2", phi2, "a number in [0, 1)"));
@@ -746,6 +773,7 @@ pub fn simulate(
     poincare.push(r.y);
     let tau0 = (settings.start_offset_tp * n_p + r.steps) as f64 * plan.h;
     let mut hist = history;
+    let mut rows = 0u64;
     for _ in 0..measure_tp / plan.sys_tp as u64 {
         r.run(sys_steps, n_p, |y, ex| {
             states.push(y);
@@ -757,9 +785,9 @@ pub fn simulate(
             forces.push(&w);
             dte.push(&kinematic(y, ex));
             if let Some(hst) = hist.as_deref_mut() {
-                let tau = tau0 + (hst.rows.len() + 1) as f64 * plan.h;
-                hst.rows
-                    .push([tau, y[0], y[1], y[2], y[3], y[4], y[5], w[0], w[1]]);
+                rows += 1;
+                let tau = tau0 + rows as f64 * plan.h;
+                hst.row(&[tau, y[0], y[1], y[2], y[3], y[4], y[5], w[0], w[1]]);
             }
         })?;
         poincare.push(r.y);

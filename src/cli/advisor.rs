@@ -1,11 +1,16 @@
 //! `gearopt enumerate` and `gearopt recommend`.
 
+use super::budget::{BudgetArgs, print_dry_run, threads};
 use super::common::progress_bar;
 use super::output::{errln, json, num, out, outln};
 use super::report::{command_line, out_md, split_md};
 use super::{input_error, write_file};
 use anyhow::{Context, Result};
-use gearopt::design::enumerate::{EnumerateSettings, MAX_TEETH, Rational, ToothSet, enumerate};
+use gearopt::analysis::budget::Work;
+use gearopt::design::enumerate::{
+    BYTES_PER_SET, BYTES_PER_SORTED_SET, EnumerateSettings, MAX_TEETH, Rational, enumerate_sorted,
+    estimate_sets,
+};
 use gearopt::design::recommend::{RecommendSettings, recommend};
 use gearopt::input::{BUILTIN_EV_REDUCER, load_design_with, parse_design_with};
 use gearopt::report::recommendation::{ReportMeta, recommendation_report};
@@ -133,15 +138,66 @@ pub struct EnumerateArgs {
     /// Print JSON (a list of objects) instead of a table.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    budget: BudgetArgs,
+}
+
+/// Approximate bytes of one set in `enumerate --json` (461 on 2.57 +/- 1 %).
+const JSON_SET_BYTES: u64 = 470;
+
+/// Estimated work of enumerating `s`: the sets, their sort keys (twice,
+/// for the vector's growth) and, with `records`, every full record.
+fn enumerate_work(s: &EnumerateSettings, records: bool) -> Result<Work> {
+    let sets = estimate_sets(s)?.ceil() as u64;
+    let n = u64::from(s.teeth.1 - s.teeth.0 + 1);
+    let per = 2 * BYTES_PER_SORTED_SET + if records { BYTES_PER_SET } else { 0 };
+    Ok(Work {
+        sets,
+        memory_bytes: sets.saturating_mul(per).saturating_add(n * n * 32),
+        ..Work::default()
+    })
+}
+
+/// The enumeration flags that set the size of the enumeration, for messages.
+fn enumeration_words(e: &EnumArgs) -> String {
+    format!(
+        "enumeration of --ratio {} --tolerance {} --teeth {} --stage-ratio {}",
+        e.ratio, e.tolerance, e.teeth, e.stage_ratio
+    )
 }
 
 /// Run `gearopt enumerate`.
 pub fn run_enumerate(a: EnumerateArgs) -> Result<()> {
-    let sets = enumerate(&a.e.settings()?)?;
-    let shown: &[ToothSet] = &sets[..a.limit.unwrap_or(sets.len()).min(sets.len())];
+    let settings = a.e.settings()?;
+    let mut work = enumerate_work(&settings, false)?;
+    let shown_est = a.limit.map_or(work.sets, |l| (l as u64).min(work.sets));
+    work.output_bytes = if a.json {
+        shown_est.saturating_mul(JSON_SET_BYTES)
+    } else {
+        40 * 120
+    };
+    a.budget.check(&work, &enumeration_words(&a.e), 1)?;
+    let sets = enumerate_sorted(&settings)?;
     if a.json {
-        out!("{}", json(&shown)?)?;
-        return Ok(());
+        // Streamed set by set, byte-identical to the pretty array.
+        let n = a.limit.unwrap_or(sets.len()).min(sets.len());
+        if n == 0 {
+            return outln!("[]");
+        }
+        out!("[\n")?;
+        for (k, set) in sets.iter().take(n).enumerate() {
+            let text = serde_json::to_string_pretty(&set)?;
+            let mut item = String::with_capacity(text.len() + text.len() / 8);
+            for (i, line) in text.lines().enumerate() {
+                if i > 0 {
+                    item.push('\n');
+                }
+                item.push_str("  ");
+                item.push_str(line);
+            }
+            out!("{item}{}", if k + 1 < n { ",\n" } else { "\n" })?;
+        }
+        return outln!("]");
     }
     outln!("{} tooth sets for {}", sets.len(), a.e.words())?;
     outln!(
@@ -214,6 +270,12 @@ pub struct RecommendArgs {
     /// Print JSON `{"candidates": [...]}` in rank order instead of a table.
     #[arg(long)]
     json: bool,
+    /// Print the estimate (tooth sets, simulations, RK4 steps, time,
+    /// memory) and exit without running.
+    #[arg(long)]
+    dry_run: bool,
+    #[command(flatten)]
+    budget: BudgetArgs,
 }
 
 #[derive(Serialize)]
@@ -244,12 +306,30 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
         pool: a.pool as usize,
         references: a.references as usize,
     };
-    out_md(&a.out, &dir)?;
-    let per = gearopt::design::check::work_estimate(
-        &base,
-        &gearopt::model::build::train_from_design(&base)?,
-        &gearopt::model::build::settings_from(&base.numerics),
+    let train = gearopt::model::build::train_from_design(&base)?;
+    let sim_settings = gearopt::model::build::settings_from(&base.numerics);
+    let per = gearopt::design::check::work_estimate(&base, &train, &sim_settings);
+    // Enumeration (every record kept), then about one check of the base
+    // design per analysed set.
+    let analysed = u64::from(a.pool + a.references);
+    let work = enumerate_work(&settings.enumerate, true)?.then(
+        gearopt::design::check::check_work(&base, &train, &sim_settings, threads())?
+            .times(analysed),
     );
+    if a.dry_run {
+        return print_dry_run("recommend", &work, &a.budget, a.json);
+    }
+    a.budget.check(
+        &work,
+        &format!(
+            "recommend: {} and --pool {} --references {} analysed sets",
+            enumeration_words(&a.e),
+            a.pool,
+            a.references
+        ),
+        threads(),
+    )?;
+    out_md(&a.out, &dir)?;
     let pb = progress_bar(per * (a.pool + a.references) as u64, quiet, "recommend");
     let rec = recommend(&base, &settings, &|n| pb.inc(n))?;
     pb.set_message("report");

@@ -20,6 +20,8 @@ pub struct Args {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    budget: super::budget::BudgetArgs,
 }
 
 /// Run `gearopt check`.
@@ -27,6 +29,10 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     let design = design_or_builtin(a.design.as_deref(), &a.set)?;
     let train = train_from_design(&design)?;
     let settings = a.numerics.apply(settings_from(&design.numerics));
+    let threads = super::budget::threads();
+    let work = gearopt::design::check::check_work(&design, &train, &settings, threads)?;
+    a.budget
+        .check(&work, &format!("check of {}", design.name), threads)?;
     let pb = progress_bar(0, quiet, "check");
     pb.set_length(gearopt::design::check::work_estimate(
         &design, &train, &settings,

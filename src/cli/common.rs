@@ -198,6 +198,15 @@ pub struct SpeedRangeArgs {
 }
 
 impl SpeedRangeArgs {
+    /// The flag as given, e.g. `--omega1 0.2:2.2:0.01`, for messages.
+    pub fn flag_text(&self) -> String {
+        match (&self.omega1, &self.speed_rpm) {
+            (Some(t), _) => format!("--omega1 {t}"),
+            (None, Some(t)) => format!("--speed-rpm {t}"),
+            (None, None) => "the speeds".into(),
+        }
+    }
+
     /// The Omega1 values of the range, in the order given.
     pub fn omegas(&self, train: &GearTrain) -> Result<Vec<f64>> {
         match (&self.omega1, &self.speed_rpm) {

@@ -3,6 +3,7 @@
 //! about clap or terminals.
 
 mod advisor;
+mod budget;
 mod chaos;
 mod check;
 mod common;

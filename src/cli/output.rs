@@ -216,6 +216,70 @@ pub fn write_output(path: &Path, bytes: &[u8]) -> Result<()> {
     }
 }
 
+/// [`write_output`] for output made while it is written: `fill` writes into
+/// a buffered writer on the destination (standard output, in place, or a
+/// temporary file renamed over `path` once `fill` has succeeded) and
+/// returns the computation's result, with the first write error inside
+/// (`Ok(Err(e))`), mapped as [`write_output`] maps it. A computation error
+/// or a signal leaves no temporary file and the destination untouched.
+pub fn write_output_with(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> Result<std::io::Result<()>>,
+) -> Result<()> {
+    match destination(path).with_context(|| format!("cannot write {}", path.display()))? {
+        Dest::Stdout => {
+            let mut w = std::io::BufWriter::new(std::io::stdout().lock());
+            fill(&mut w)?.and_then(|()| w.flush()).map_err(stdout_error)
+        }
+        Dest::Folder => Err(input_error(format!(
+            "cannot write {}: it is a folder",
+            path.display()
+        ))),
+        Dest::Direct => {
+            let f = std::fs::OpenOptions::new()
+                .write(true)
+                .create(true)
+                .truncate(true)
+                .open(path)
+                .with_context(|| format!("writing {}", path.display()))?;
+            let mut w = std::io::BufWriter::new(f);
+            fill(&mut w)?
+                .and_then(|()| w.flush())
+                .with_context(|| format!("writing {}", path.display()))
+        }
+        Dest::Atomic(p) => {
+            let dir = folder_of(&p);
+            if !dir.is_dir() {
+                return Err(super::input_error(format!(
+                    "cannot write {}: folder {} does not exist",
+                    p.display(),
+                    dir.display()
+                )));
+            }
+            let mut tmp = LiveTemp::new_in(dir)
+                .with_context(|| format!("creating a temporary file in {}", dir.display()))?;
+            {
+                let mut w = std::io::BufWriter::new(tmp.as_file_mut());
+                fill(&mut w)?
+                    .and_then(|()| w.flush())
+                    .with_context(|| format!("writing {}", p.display()))?;
+            }
+            let file = tmp.as_file_mut();
+            #[cfg(unix)]
+            {
+                use std::os::unix::fs::PermissionsExt;
+                file.set_permissions(std::fs::Permissions::from_mode(0o644))
+                    .ok();
+            }
+            file.sync_all().ok();
+            test_pause();
+            tmp.persist(&p)
+                .with_context(|| format!("renaming into {}", p.display()))?;
+            Ok(())
+        }
+    }
+}
+
 /// Open `path` for writing (a device, FIFO or socket is not replaced) and
 /// write `bytes` to it.
 fn write_direct(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
@@ -302,6 +366,17 @@ pub fn csv<const N: usize>(header: &[&str; N], rows: impl IntoIterator<Item = [f
         out.push('\n');
     }
     out
+}
+
+/// One CSV line of numbers as [`csv`] writes it.
+pub fn csv_row(w: &mut dyn Write, row: &[f64]) -> std::io::Result<()> {
+    for (i, v) in row.iter().enumerate() {
+        if i > 0 {
+            w.write_all(b",")?;
+        }
+        write!(w, "{v}")?;
+    }
+    w.write_all(b"\n")
 }
 
 /// Pretty JSON with a trailing newline.

@@ -20,6 +20,8 @@ pub struct Args {
     out: PathBuf,
     #[command(flatten)]
     numerics: NumericsArgs,
+    #[command(flatten)]
+    budget: super::budget::BudgetArgs,
 }
 
 /// The command line as typed, for report footers (program name normalised).
@@ -65,6 +67,10 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     let design = design_or_builtin(a.design.as_deref(), &a.set)?;
     let train = train_from_design(&design)?;
     let settings = a.numerics.apply(settings_from(&design.numerics));
+    let threads = super::budget::threads();
+    let work = gearopt::design::check::check_work(&design, &train, &settings, threads)?;
+    a.budget
+        .check(&work, &format!("report of {}", design.name), threads)?;
     out_md(&a.out, &dir)?;
     let pb = progress_bar(0, quiet, "report");
     pb.set_length(gearopt::design::check::work_estimate(

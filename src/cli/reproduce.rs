@@ -18,6 +18,12 @@ pub struct Args {
     /// Read the design files from this folder instead of the copies built into the binary.
     #[arg(long)]
     designs: Option<PathBuf>,
+    /// Print the estimate (simulations, RK4 steps, time, memory) and exit
+    /// without running.
+    #[arg(long)]
+    dry_run: bool,
+    #[command(flatten)]
+    budget: super::budget::BudgetArgs,
 }
 
 /// Run `gearopt reproduce`.
@@ -28,6 +34,18 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
             .with_context(|| format!("design folder {}", dir.display()))?,
         None => PaperDesigns::builtin()?,
     };
+    let work = estimate(&designs)?;
+    if a.dry_run {
+        return super::budget::print_dry_run("reproduce", &work, &a.budget, false);
+    }
+    a.budget.check(
+        &work,
+        &match &a.designs {
+            Some(d) => format!("reproduce with the designs of {}", d.display()),
+            None => "reproduce".to_string(),
+        },
+        super::budget::threads(),
+    )?;
     out_dir(&a.out)?;
     let pb = progress_bar(simulation_count(), quiet, "reproduce");
     let stage = |name: &str| pb.set_message(name.to_string());
@@ -46,4 +64,37 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// Estimated work of the reproduction: [`simulation_count`] simulations,
+/// each at the most expensive of the designs' plans at Omega1 = 1 (the
+/// middle of the paper's speed axis) with the paper's 150 Tp transient and
+/// 50 Tp window.
+fn estimate(designs: &PaperDesigns) -> Result<gearopt::analysis::budget::Work> {
+    use gearopt::analysis::budget::{Planner, Work};
+    use gearopt::analysis::{SimSettings, Transient};
+    use gearopt::model::build::{settings_from, train_from_design};
+    let mut all = vec![&designs.base, &designs.chaos];
+    all.extend(designs.fig2.iter());
+    all.extend(designs.table3.iter());
+    let (mut steps, mut table) = (0u64, 0u64);
+    for d in all {
+        let train = train_from_design(d)?;
+        let s = SimSettings {
+            transient: Transient::Fixed(150),
+            measure_periods: 50,
+            ..settings_from(&d.numerics)
+        };
+        let w = Planner::new(&train).simulation(1.0, &s)?;
+        steps = steps.max(w.steps);
+        table = table.max(w.table_bytes);
+    }
+    let sims = simulation_count();
+    Ok(Work {
+        simulations: sims,
+        steps: sims.saturating_mul(steps),
+        memory_bytes: table.saturating_mul(super::budget::threads() as u64),
+        output_bytes: 0,
+        sets: 0,
+    })
 }

@@ -1,10 +1,12 @@
 //! `gearopt simulate`: one operating point of a design.
 
+use super::budget::BudgetArgs;
 use super::common::{NumericsArgs, SetArgs, SpeedArgs, csv_flag, speed_rpm};
-use super::output::{csv, json, num, out, outln};
-use super::{design_or_builtin, write_file};
+use super::design_or_builtin;
+use super::output::{csv_row, json, num, out, outln, write_output_with};
 use anyhow::Result;
-use gearopt::analysis::response::History;
+use gearopt::analysis::budget::{Planner, Work};
+use gearopt::analysis::response::{History, HistorySink};
 use gearopt::analysis::{Response, simulate};
 use gearopt::model::build::{settings_from, train_from_design};
 use serde::Serialize;
@@ -31,6 +33,27 @@ pub struct Args {
     /// (`-`: to standard output, in place of the table).
     #[arg(long)]
     csv: Option<PathBuf>,
+    #[command(flatten)]
+    budget: BudgetArgs,
+}
+
+/// Approximate bytes of one history CSV row (nine numbers at full precision).
+const CSV_ROW_BYTES: u64 = 180;
+
+/// Streams history rows as CSV lines, keeping the first write error.
+struct CsvRows<'a> {
+    w: &'a mut dyn std::io::Write,
+    err: Option<std::io::Error>,
+}
+
+impl HistorySink for CsvRows<'_> {
+    fn row(&mut self, row: &[f64; 9]) {
+        if self.err.is_none()
+            && let Err(e) = csv_row(self.w, row)
+        {
+            self.err = Some(e);
+        }
+    }
 }
 
 /// Engineering-unit view of a response of a physical design.
@@ -73,18 +96,57 @@ pub fn run(a: Args) -> Result<()> {
     let omega1 = a.speed.omega1_or_mid_band(&design, &train)?;
     let phi2 = a.phi2.unwrap_or(design.phi2);
     let csv_only = csv_flag(a.csv.as_deref(), a.json)?;
-    let mut history = a.csv.as_ref().map(|_| History::default());
-    let r = simulate(
-        &train,
-        omega1,
-        phi2,
-        &settings,
-        &design.initial_state,
-        history.as_mut(),
-    )?;
-    if let (Some(path), Some(h)) = (&a.csv, &history) {
-        write_file(path, &csv(&History::COLUMNS, h.rows.iter().copied()))?;
-    }
+    let sim = Planner::new(&train).simulation(omega1, &settings)?;
+    let rows = sim.measure_tp * sim.steps_per_period as u64;
+    let work = Work {
+        simulations: 1,
+        steps: sim.steps,
+        memory_bytes: sim.table_bytes,
+        output_bytes: if a.csv.is_some() {
+            rows.saturating_mul(CSV_ROW_BYTES)
+        } else {
+            0
+        },
+        sets: 0,
+    };
+    let what = format!(
+        "simulate at Omega1 = {} ({} steps/Tp, transient {} Tp, window {} Tp{})",
+        num(omega1),
+        sim.steps_per_period,
+        sim.transient_tp,
+        sim.measure_tp,
+        if a.csv.is_some() {
+            format!(", {rows} CSV rows")
+        } else {
+            String::new()
+        }
+    );
+    a.budget.check(&work, &what, 1)?;
+    let run = |history: Option<&mut dyn HistorySink>| {
+        simulate(
+            &train,
+            omega1,
+            phi2,
+            &settings,
+            &design.initial_state,
+            history,
+        )
+    };
+    let r = match &a.csv {
+        None => run(None)?,
+        Some(path) => {
+            // The window's rows go to the file as they are computed.
+            let mut result = None;
+            write_output_with(path, |w| {
+                let header = format!("{}\n", History::COLUMNS.join(","));
+                let err = w.write_all(header.as_bytes()).err();
+                let mut sink = CsvRows { w, err };
+                result = Some(run(Some(&mut sink))?);
+                Ok(sink.err.map_or(Ok(()), Err))
+            })?;
+            result.expect("simulated")
+        }
+    };
     if csv_only {
         return Ok(());
     }

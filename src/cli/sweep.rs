@@ -1,6 +1,7 @@
 //! `gearopt sweep` and `gearopt decline`: frequency responses, phasing maps
 //! and the phasing benefit.
 
+use super::budget::{BudgetArgs, print_dry_run, threads};
 use super::common::{NumericsArgs, SetArgs, SpeedRangeArgs, parse_range, progress_bar, speed_rpm};
 use super::output::{json, num, out, outln};
 use super::{design_or_builtin, input_error, write_file};
@@ -49,6 +50,12 @@ pub struct Args {
     /// `phi2`, `direction`, `rms`, `period`, ...
     #[arg(long)]
     json: bool,
+    /// Print the estimate (simulations, RK4 steps, time, memory) and exit
+    /// without running.
+    #[arg(long)]
+    dry_run: bool,
+    #[command(flatten)]
+    budget: BudgetArgs,
 }
 
 /// Flags of `gearopt decline`.
@@ -73,6 +80,40 @@ pub struct DeclineArgs {
     /// dimensionless design) and the decline of every RMS.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    budget: BudgetArgs,
+}
+
+/// Approximate bytes per sweep point: the point held, its CSV line, its
+/// table line and (with `--json`) its JSON object.
+const POINT_BYTES: u64 = std::mem::size_of::<SweepPoint>() as u64;
+const CSV_POINT_BYTES: u64 = 400;
+const TABLE_POINT_BYTES: u64 = 140;
+const JSON_POINT_BYTES: u64 = 1500;
+
+/// Estimated work of `omegas` x `phis` points on `lines` branches.
+fn sweep_estimate(
+    train: &GearTrain,
+    omegas: &[f64],
+    phis: usize,
+    lines: usize,
+    settings: &gearopt::analysis::SimSettings,
+    json: bool,
+) -> Result<gearopt::analysis::budget::Work> {
+    let text = if json {
+        JSON_POINT_BYTES
+    } else {
+        TABLE_POINT_BYTES
+    };
+    Ok(gearopt::analysis::budget::sweep_work(
+        train,
+        omegas,
+        phis,
+        lines,
+        settings,
+        threads(),
+        (POINT_BYTES + CSV_POINT_BYTES + text, CSV_POINT_BYTES + text),
+    )?)
 }
 
 /// Create the `--out` folder and check that it takes files, before the
@@ -159,7 +200,25 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         Some(DirectionArg::Both) => Sweep::Both,
     };
     let lines = if mode == Sweep::Both { 2 } else { 1 };
-    let total = (omegas.len() * phis.len() * lines) as u64;
+    let work = sweep_estimate(&train, &omegas, phis.len(), lines, &settings, a.json)?;
+    if a.dry_run {
+        return print_dry_run("sweep", &work, &a.budget, a.json);
+    }
+    a.budget.check(
+        &work,
+        &format!(
+            "sweep of {} ({} speeds) x {} ({} phasings) x {lines} branches = {} points",
+            a.speed.flag_text(),
+            omegas.len(),
+            a.phi2
+                .as_ref()
+                .map_or("the design's phi2".to_string(), |t| format!("--phi2 {t}")),
+            phis.len(),
+            work.simulations
+        ),
+        threads(),
+    )?;
+    let total = work.simulations;
     out_dir(&a.out)?;
     let pb = progress_bar(total, quiet, "sweep");
     let points = sweep(
@@ -358,8 +417,19 @@ pub fn run_decline(a: DeclineArgs, quiet: bool) -> Result<()> {
     let train = train_from_design(&design)?;
     let settings = a.numerics.apply(settings_from(&design.numerics));
     let omegas = a.speed.omegas(&train)?;
-    out_dir(&a.out)?;
     let n = a.phi2_points as usize;
+    let work = sweep_estimate(&train, &omegas, n, 1, &settings, a.json)?;
+    a.budget.check(
+        &work,
+        &format!(
+            "decline over {} ({} speeds) x --phi2-points {n} = {} simulations",
+            a.speed.flag_text(),
+            omegas.len(),
+            work.simulations
+        ),
+        threads(),
+    )?;
+    out_dir(&a.out)?;
     let pb = progress_bar((omegas.len() * n) as u64, quiet, "decline");
     let rows = decline(&train, &omegas, n, &settings, &design.initial_state, &|k| {
         pb.inc(k)

@@ -340,6 +340,37 @@ pub fn work_estimate(design: &Design, train: &GearTrain, settings: &SimSettings)
     }
 }
 
+/// Estimated work of [`check_design`] before it runs: [`work_estimate`]
+/// simulations at the mean planned steps of the starting objective's
+/// speeds (the automatic transient's linear estimate, the full window);
+/// memory the largest excitation table on each of `threads` threads. A
+/// speed the planner refuses (e.g. an automatic step count above the
+/// maximum) is its error.
+pub fn check_work(
+    design: &Design,
+    train: &GearTrain,
+    settings: &SimSettings,
+    threads: usize,
+) -> Result<crate::analysis::budget::Work> {
+    let o = start_objective(design, train, settings)?;
+    let planner = crate::analysis::budget::Planner::new(train);
+    let (mut steps, mut table) = (0u64, 0u64);
+    for &w in &o.speeds {
+        let s = planner.simulation(w, &o.settings)?;
+        steps = steps.saturating_add(s.steps);
+        table = table.max(s.table_bytes);
+    }
+    let sims = work_estimate(design, train, settings);
+    let per_sim = steps / o.speeds.len().max(1) as u64;
+    Ok(crate::analysis::budget::Work {
+        simulations: sims,
+        steps: sims.saturating_mul(per_sim),
+        memory_bytes: table.saturating_mul(threads.max(1) as u64),
+        output_bytes: 0,
+        sets: 0,
+    })
+}
+
 /// Check one design: converge the band objective, search the phasing, and
 /// weigh the gain against its uncertainty and the mounting tolerance.
 pub fn check_design(

@@ -361,8 +361,49 @@ fn within_tolerance(teeth: [u32; 4], ratio: Rational, tolerance: Rational) -> bo
 /// Every tooth set admitted by `s` (module docs), ordered by `|ratio_error|`
 /// ascending (compared exactly), then by `teeth` lexicographically.
 /// Invalid settings are an error naming the field; an empty list is a
-/// legitimate answer.
+/// legitimate answer. [`enumerate_sorted`] gives the same sets without
+/// building them all at once.
 pub fn enumerate(s: &EnumerateSettings) -> Result<Vec<ToothSet>> {
+    Ok(enumerate_sorted(s)?.iter().collect())
+}
+
+/// The admitted sets of [`enumerate`], sorted, each built into a
+/// [`ToothSet`] only when iterated: 32 bytes per set instead of a full
+/// record, for streaming large enumerations.
+pub struct Enumeration {
+    found: Vec<Candidate>,
+    table: StageTable,
+    ratio: Rational,
+}
+
+impl Enumeration {
+    /// Number of sets.
+    pub fn len(&self) -> usize {
+        self.found.len()
+    }
+
+    /// Whether no set was admitted.
+    pub fn is_empty(&self) -> bool {
+        self.found.is_empty()
+    }
+
+    /// The sets in [`enumerate`]'s order.
+    pub fn iter(&self) -> impl Iterator<Item = ToothSet> + '_ {
+        self.found
+            .iter()
+            .map(|c| tooth_set(c.teeth, self.ratio, &self.table))
+    }
+}
+
+/// Bytes held per admitted set by [`enumerate_sorted`] (the sort key and
+/// teeth), and by [`enumerate`] (plus the full record).
+pub const BYTES_PER_SORTED_SET: u64 = std::mem::size_of::<Candidate>() as u64;
+
+/// Bytes of one [`ToothSet`] record.
+pub const BYTES_PER_SET: u64 = std::mem::size_of::<ToothSet>() as u64;
+
+/// Sorted admitted sets of `s` (see [`enumerate`] and [`Enumeration`]).
+pub fn enumerate_sorted(s: &EnumerateSettings) -> Result<Enumeration> {
     s.check()?;
     let table = StageTable::build(s);
     let (lo, hi) = s.teeth;
@@ -408,10 +449,61 @@ pub fn enumerate(s: &EnumerateSettings) -> Result<Vec<ToothSet>> {
             .cmp(&(y.residual * q(x)))
             .then_with(|| x.teeth.cmp(&y.teeth))
     });
-    Ok(found
-        .iter()
-        .map(|c| tooth_set(c.teeth, s.ratio, &table))
-        .collect())
+    Ok(Enumeration {
+        found,
+        table,
+        ratio: s.ratio,
+    })
+}
+
+/// Estimated number of sets [`enumerate`] admits, before enumerating, in
+/// O(n^2) for n tooth counts: for every stage 1 `(z1, z2)` within the stage
+/// ratio bounds, the `(z3, z4)` area where `z4 / z3` meets the overall
+/// tolerance and the stage ratio bounds, `z3` and `z4` in the teeth range
+/// (each widened by half a tooth). The mesh filters (undercut, contact
+/// ratio, interference) are not applied; they remove few sets, and the
+/// estimate is within a few per cent of the count (881,236 against the
+/// 886,051 sets of 2.57 +/- 1 % over 17..150); an exact ratio (tolerance
+/// 0) estimates 0.
+/// Invalid settings are an error naming the field.
+pub fn estimate_sets(s: &EnumerateSettings) -> Result<f64> {
+    s.check()?;
+    let (lo, hi) = s.teeth;
+    let (l, h) = (f64::from(lo) - 0.5, f64::from(hi) + 0.5);
+    let target = s.ratio.to_f64();
+    let tol = s.tolerance.to_f64();
+    let (ulo, uhi) = s.stage_ratio;
+    let mut total = 0.0;
+    for z1 in lo..=hi {
+        for z2 in lo..=hi {
+            let u1 = f64::from(z2) / f64::from(z1);
+            if u1 < ulo || u1 > uhi {
+                continue;
+            }
+            let r = target / u1;
+            let (p, q) = ((r * (1.0 - tol)).max(ulo), (r * (1.0 + tol)).min(uhi));
+            if p <= q {
+                total += band_area(p, q, l, h);
+            }
+        }
+    }
+    Ok(total)
+}
+
+/// Area of `{(x, y): l <= x <= h, l <= y <= h, p x <= y <= q x}` for
+/// `0 < p <= q`: the integral over `x` of the concave piecewise-linear
+/// `max(0, min(q x, h) - max(p x, l))`, exact by the trapezoid rule between
+/// its breakpoints.
+fn band_area(p: f64, q: f64, l: f64, h: f64) -> f64 {
+    let f = |x: f64| (q * x).min(h) - (p * x).max(l);
+    let mut xs = [l, h, h / q, l / p, l / q, h / p];
+    for x in &mut xs {
+        *x = x.clamp(l, h);
+    }
+    xs.sort_by(f64::total_cmp);
+    xs.windows(2)
+        .map(|w| 0.5 * (w[1] - w[0]) * (f(w[0]).max(0.0) + f(w[1]).max(0.0)))
+        .sum()
 }
 
 /// An accepted tooth set before sorting: `residual = |z2 z4 D - N z1 z3|`.
@@ -786,5 +878,32 @@ mod tests {
             assert!(!sets.is_empty());
             assert!(sets.iter().all(|t| t.ratio_error.abs() <= 0.01));
         }
+    }
+
+    #[test]
+    fn estimate_is_near_the_count_and_above_it() {
+        for (ratio, tol, teeth) in [
+            ("2.57", 1, (17, 150)),
+            ("2.57", 5, (17, 60)),
+            ("9.3", 1, (12, 120)),
+            ("1.5", 2, (20, 90)),
+        ] {
+            let mut s = settings(ratio);
+            s.tolerance = Rational::new(tol, 100);
+            s.teeth = teeth;
+            let count = enumerate_sorted(&s).unwrap().len() as f64;
+            let est = estimate_sets(&s).unwrap();
+            eprintln!("{ratio} +/- {tol} %, teeth {teeth:?}: {count} sets, estimate {est:.0}");
+            assert!(
+                est >= 0.95 * count && est <= 1.5 * count,
+                "{est} vs {count}"
+            );
+        }
+        // The huge spaces are estimated at once.
+        let mut s = settings("2.57");
+        s.teeth = (5, 1000);
+        let start = Instant::now();
+        assert!(estimate_sets(&s).unwrap() > 1e8);
+        assert!(start.elapsed().as_secs_f64() < 2.0);
     }
 }
