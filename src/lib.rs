@@ -15,6 +15,7 @@ pub mod geometry;
 pub mod input;
 pub mod model;
 pub mod phasing;
+pub mod plausibility;
 pub mod rating;
 pub mod report;
 pub mod solve;

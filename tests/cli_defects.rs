@@ -188,3 +188,66 @@ fn design_names_are_escaped_in_reports() {
     assert!(!md.contains("<img"), "{md}");
     assert!(md.starts_with("# Design review: EV \\# &lt;img"), "{md}");
 }
+
+/// Unit slips passed validation and produced confident reports; now they
+/// warn (or are refused with `--strict`, and by `recommend`).
+#[test]
+fn unit_slips_warn_and_strict_refuses() {
+    let dir = tempfile::tempdir().unwrap();
+    let design = dir.path().join("slip.toml");
+    std::fs::write(
+        &design,
+        ev_text().replace(
+            "face_width_mm = [20.0, 24.0]",
+            "face_width_mm = [0.04, 0.05]",
+        ),
+    )
+    .unwrap();
+    let d = design.to_str().unwrap();
+    let o = gearopt().args(["stiffness", d]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("warning") && err.contains("gears.face_width_mm[0]"),
+        "{err}"
+    );
+    assert!(err.contains("metres typed as mm"), "{err}");
+    let o = gearopt()
+        .args(["stiffness", d, "--strict"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--strict"));
+    let out = dir.path().join("rec.md");
+    let o = gearopt()
+        .args([
+            "recommend",
+            "--ratio",
+            "2.57",
+            "--design",
+            d,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--allow-implausible"));
+    // The examples stay quiet.
+    let o = gearopt()
+        .args([
+            "stiffness",
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("designs/ev-reducer.toml")
+                .to_str()
+                .unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"));
+}

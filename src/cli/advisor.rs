@@ -253,6 +253,10 @@ pub struct RecommendArgs {
     /// limits, mesh and shaft data; the built-in EV reducer when omitted.
     #[arg(long)]
     design: Option<PathBuf>,
+    /// Accept a base design with implausible values (likely unit slips),
+    /// with a warning; by default `recommend` refuses it (exit 2).
+    #[arg(long)]
+    allow_implausible: bool,
     #[command(flatten)]
     set: super::common::SetArgs,
     /// Candidates with a full section in the report.
@@ -302,6 +306,14 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
             &a.set.set,
         )?,
     };
+    super::plausible(
+        &base,
+        &match &a.design {
+            Some(p) => format!("base design {}", p.display()),
+            None => "built-in EV reducer".to_string(),
+        },
+        !a.allow_implausible,
+    )?;
     let settings = RecommendSettings {
         enumerate: a.e.settings()?,
         pool: a.pool as usize,

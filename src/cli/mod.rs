@@ -30,6 +30,11 @@ pub struct Cli {
     /// Print no progress on stderr.
     #[arg(long, global = true)]
     pub quiet: bool,
+    /// Refuse a design with implausible values (likely unit slips) instead
+    /// of warning (exit 2); `recommend` checks its base design strictly
+    /// unless `--allow-implausible` is given.
+    #[arg(long, global = true)]
+    pub strict: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -99,6 +104,7 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
 pub fn run() -> Result<()> {
     signals::install().context("installing the signal handler")?;
     let cli = Cli::parse();
+    STRICT.store(cli.strict, std::sync::atomic::Ordering::Relaxed);
     run_command(cli)?;
     output::flush_stdout()
 }
@@ -121,6 +127,35 @@ fn run_command(cli: Cli) -> Result<()> {
     }
 }
 
+/// `--strict` of this run.
+static STRICT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Warn about the implausible values of `design` on stderr
+/// ([`gearopt::plausibility`]), or refuse it (exit 2) when `strict` or
+/// `--strict`; `what` names its source.
+pub(crate) fn plausible(design: &Design, what: &str, strict: bool) -> Result<()> {
+    let found = gearopt::plausibility::check_plausible(design);
+    if found.is_empty() {
+        return Ok(());
+    }
+    if strict || STRICT.load(std::sync::atomic::Ordering::Relaxed) {
+        let list: Vec<String> = found.iter().map(|f| f.to_string()).collect();
+        return Err(input_error(format!(
+            "{what}: {} (refused: --strict{}; fix the value or its unit)",
+            list.join("; "),
+            if strict {
+                ", the default for recommend's base design, lift it with --allow-implausible"
+            } else {
+                ""
+            }
+        )));
+    }
+    for f in &found {
+        output::errln!("gearopt: warning: {what}: {f}");
+    }
+    Ok(())
+}
+
 /// Load a design file, or the built-in paper design when `path` is `None`,
 /// with the `--set` overrides applied.
 pub(crate) fn design_or_builtin(path: Option<&Path>, set: &SetArgs) -> Result<Design> {
@@ -141,7 +176,7 @@ fn design_or(path: Option<&Path>, set: &SetArgs, builtin: &str, name: &str) -> R
     };
     // Parse and I/O errors name the file (and the --set argument) already;
     // range errors name the key, so say where the value came from.
-    loaded.map_err(|e| match &e {
+    let design = loaded.map_err(|e| match &e {
         gearopt::Error::Invalid { field, .. } => {
             let from_set: Vec<String> = set
                 .set
@@ -156,12 +191,14 @@ fn design_or(path: Option<&Path>, set: &SetArgs, builtin: &str, name: &str) -> R
                 .collect();
             let context = match from_set.last() {
                 Some(arg) => format!("{what} with {arg}"),
-                None => what,
+                None => what.clone(),
             };
             anyhow::Error::new(e).context(context)
         }
         _ => e.into(),
-    })
+    })?;
+    plausible(&design, &what, false)?;
+    Ok(design)
 }
 
 /// Write `text` to the output `path` (atomically for a regular file, in
