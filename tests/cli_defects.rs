@@ -13,10 +13,9 @@ fn ev_text() -> String {
         .unwrap()
 }
 
-/// `report` on a fixed-speed design failed with an internal plotting error
-/// (`invalid xs[1] = 1500`).
-#[test]
-fn report_on_a_fixed_speed_design() {
+/// The EV reducer at one speed (1500 rpm) in a temporary folder: checks in
+/// a fraction of a second.
+fn fixed_speed_design() -> (tempfile::TempDir, std::path::PathBuf) {
     let dir = tempfile::tempdir().unwrap();
     let design = dir.path().join("fixed.toml");
     std::fs::write(
@@ -27,6 +26,14 @@ fn report_on_a_fixed_speed_design() {
         ),
     )
     .unwrap();
+    (dir, design)
+}
+
+/// `report` on a fixed-speed design failed with an internal plotting error
+/// (`invalid xs[1] = 1500`).
+#[test]
+fn report_on_a_fixed_speed_design() {
+    let (dir, design) = fixed_speed_design();
     let out = dir.path().join("rev.md");
     gearopt()
         .args([
@@ -47,16 +54,7 @@ fn report_on_a_fixed_speed_design() {
 /// `--quiet` was added.
 #[test]
 fn quiet_does_not_change_the_report() {
-    let dir = tempfile::tempdir().unwrap();
-    let design = dir.path().join("fixed.toml");
-    std::fs::write(
-        &design,
-        ev_text().replace(
-            "input_speed_rpm = [2000.0, 16000.0]",
-            "input_speed_rpm = [1500.0, 1500.0]",
-        ),
-    )
-    .unwrap();
+    let (dir, design) = fixed_speed_design();
     let run = |quiet: bool| {
         let out = dir.path().join("rev.md");
         let mut cmd = gearopt();
@@ -121,16 +119,7 @@ fn default_outputs_are_untracked() {
 /// `report` rejected it.
 #[test]
 fn report_prints_its_data_as_json() {
-    let dir = tempfile::tempdir().unwrap();
-    let design = dir.path().join("fixed.toml");
-    std::fs::write(
-        &design,
-        ev_text().replace(
-            "input_speed_rpm = [2000.0, 16000.0]",
-            "input_speed_rpm = [1500.0, 1500.0]",
-        ),
-    )
-    .unwrap();
+    let (dir, design) = fixed_speed_design();
     let out = dir.path().join("rev.md");
     let o = gearopt()
         .args([

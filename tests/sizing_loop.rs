@@ -17,6 +17,22 @@ fn ev() -> Design {
     parse_design(&text, Path::new("ev-reducer.toml")).unwrap()
 }
 
+/// The EV reducer's limits with room for any K_v up to about 4.
+fn wide_limits(
+    base: &Design,
+    p: &gearopt::input::PhysicalSpec,
+) -> gearopt::design::sizing::SizingLimits {
+    sizing_limits(
+        &gearopt::input::LimitsSpec {
+            face_width_mm: Some([8.0, 80.0]),
+            centre_distance_max_mm: Some(200.0),
+            module_mm: Some([1.0, 8.0]),
+            ..base.limits.clone()
+        },
+        p,
+    )
+}
+
 /// Size the EV reducer's teeth for given model K_v, build the design with
 /// the result and rate it with loads carrying the same K_v: the rating of
 /// the built design sees exactly the stresses the sizing saw, so it passes.
@@ -28,15 +44,7 @@ fn sized_geometry_passes_the_rating_of_the_built_design() {
     };
     let teeth = [19, 25, 20, 39];
     let shift = [0.0; 4];
-    let limits = sizing_limits(
-        &gearopt::input::LimitsSpec {
-            face_width_mm: Some([8.0, 80.0]),
-            centre_distance_max_mm: Some(200.0),
-            module_mm: Some([1.0, 8.0]),
-            ..base.limits.clone()
-        },
-        p,
-    );
+    let limits = wide_limits(&base, p);
     for kv in [[1.0, 1.0], [2.0, 3.0], [3.1, 4.2]] {
         let at = [9000.0, 14000.0];
         let kvs = [0, 1].map(|s| SizingKv::Model {
@@ -93,15 +101,7 @@ fn rated_mass_grows_with_the_dynamic_factor() {
         unreachable!()
     };
     let teeth = [19, 25, 20, 39];
-    let limits = sizing_limits(
-        &gearopt::input::LimitsSpec {
-            face_width_mm: Some([8.0, 80.0]),
-            centre_distance_max_mm: Some(200.0),
-            module_mm: Some([1.0, 8.0]),
-            ..base.limits.clone()
-        },
-        p,
-    );
+    let limits = wide_limits(&base, p);
     let mass = |kv: [SizingKv; 2]| {
         let rater = SizingRater::new(&base, teeth, [0.0; 4], kv).unwrap();
         match size_train_rated(teeth, p.torque_nm, &limits, |s, m, b| {

@@ -24,6 +24,19 @@ pub struct Rating {
     pub flags: Vec<String>,
 }
 
+/// Material data of gear `g` (0..4) from the design's `[material]` and
+/// `[rating]`.
+fn gear_material(p: &PhysicalSpec, r: &RatingSpec, g: usize) -> GearMaterial {
+    GearMaterial {
+        youngs_modulus_mpa: p.material.youngs_modulus_mpa,
+        poisson: p.material.poisson,
+        density_kg_m3: p.material.density_kg_m3,
+        sigma_h_lim_mpa: r.sigma_hlim_mpa[g],
+        sigma_f_lim_mpa: r.sigma_flim_mpa[g],
+        surface_hardened: r.surface_hardened,
+    }
+}
+
 /// The dynamic factor a sizing rates with, per stage.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub enum SizingKv {
@@ -112,14 +125,7 @@ impl<'a> SizingRater<'a> {
             )
         };
         let mesh = Mesh::new(gear(2 * s)?, gear(2 * s + 1)?)?;
-        let material = |g: usize| GearMaterial {
-            youngs_modulus_mpa: p.material.youngs_modulus_mpa,
-            poisson: p.material.poisson,
-            density_kg_m3: p.material.density_kg_m3,
-            sigma_h_lim_mpa: r.sigma_hlim_mpa[g],
-            sigma_f_lim_mpa: r.sigma_flim_mpa[g],
-            surface_hardened: r.surface_hardened,
-        };
+        let material = |g: usize| gear_material(p, r, g);
         let z = self.teeth.map(f64::from);
         let torque = if s == 0 {
             p.torque_nm
@@ -202,14 +208,7 @@ pub fn rate_design(design: &Design, loads: &Loads) -> Result<Option<Rating>> {
     let mut stages = Vec::new();
     let mut flags = Vec::new();
     for (s, stage) in st.iter().enumerate() {
-        let material = |g: usize| GearMaterial {
-            youngs_modulus_mpa: p.material.youngs_modulus_mpa,
-            poisson: p.material.poisson,
-            density_kg_m3: p.material.density_kg_m3,
-            sigma_h_lim_mpa: r.sigma_hlim_mpa[g],
-            sigma_f_lim_mpa: r.sigma_flim_mpa[g],
-            surface_hardened: r.surface_hardened,
-        };
+        let material = |g: usize| gear_material(p, r, g);
         // Pinion torque and speed of the stage (losses neglected); the speed
         // is where the model's dynamic factor peaks.
         let (torque, speed) = if s == 0 {

@@ -414,6 +414,15 @@ fn loop_step(kv: [f64; 2], source: &str, sized: Option<(&[StageSize; 2], f64)>) 
     }
 }
 
+/// Take the loads, converged speed count and optimum phasing of a full
+/// check for the loop's next band evaluations; returns the check.
+fn adopt(c: CheckReport, loads: &mut Loads, speeds: &mut usize, phi2: &mut f64) -> CheckReport {
+    *loads = c.loads.clone();
+    *speeds = c.objective.speeds;
+    *phi2 = c.optimal_phi2;
+    c
+}
+
 /// The sizing loop of one set (docs/sizing.md): `sizes` come from the
 /// sizing with ISO 6336-1 method B `K_v`. Each geometry gets the model's
 /// `K_v` per stage from the band at one phasing ([`band_loads`]: the as-drawn
@@ -474,12 +483,13 @@ fn close_loop(
                 outcome = format!("{MAX_LOOP_CHECKS} full checks");
                 break;
             }
-            let c = full_check(&design, &train)?;
+            check = Some(adopt(
+                full_check(&design, &train)?,
+                &mut loads,
+                &mut speeds,
+                &mut phi2,
+            ));
             full_checks += 1;
-            loads = c.loads.clone();
-            speeds = c.objective.speeds;
-            phi2 = c.optimal_phi2;
-            check = Some(c);
             source = "model";
             continue;
         }
@@ -510,12 +520,13 @@ fn close_loop(
                         outcome = "the geometry sized for the model's K_v fails its rating".into();
                         break;
                     }
-                    let c = full_check(&design, &train)?;
+                    check = Some(adopt(
+                        full_check(&design, &train)?,
+                        &mut loads,
+                        &mut speeds,
+                        &mut phi2,
+                    ));
                     full_checks += 1;
-                    loads = c.loads.clone();
-                    speeds = c.objective.speeds;
-                    phi2 = c.optimal_phi2;
-                    check = Some(c);
                     source = "model";
                     continue;
                 }

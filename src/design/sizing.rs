@@ -777,6 +777,18 @@ fn size_stage(
     Ok((continuous, snapped))
 }
 
+/// Validate the inputs shared by [`size_train`] and [`size_train_rated`].
+fn check_inputs(teeth: [u32; 4], input_torque_nm: f64, limits: &SizingLimits) -> Result<()> {
+    limits.check()?;
+    check_positive("input_torque_nm", input_torque_nm)?;
+    for (i, &z) in teeth.iter().enumerate() {
+        if z < 5 {
+            return Err(Error::invalid(format!("teeth[{i}]"), z, "an integer >= 5"));
+        }
+    }
+    Ok(())
+}
+
 /// Size a two-stage reducer with tooth set `teeth = [z1, z2, z3, z4]`
 /// (stage 1: gear 1 drives gear 2; stage 2: gear 3 drives gear 4; each at
 /// least 5) and input torque `input_torque_nm` (N m, > 0, on gear 1), for
@@ -790,13 +802,7 @@ pub fn size_train(
     input_torque_nm: f64,
     limits: &SizingLimits,
 ) -> Result<SizingOutcome> {
-    limits.check()?;
-    check_positive("input_torque_nm", input_torque_nm)?;
-    for (i, &z) in teeth.iter().enumerate() {
-        if z < 5 {
-            return Err(Error::invalid(format!("teeth[{i}]"), z, "an integer >= 5"));
-        }
-    }
+    check_inputs(teeth, input_torque_nm, limits)?;
     let [z1, z2, z3, z4] = teeth;
     let t1 = input_torque_nm * 1e3;
     let stages = [
@@ -995,13 +1001,7 @@ pub fn size_train_rated<F>(
 where
     F: Fn(usize, f64, f64) -> Result<RatedStresses>,
 {
-    limits.check()?;
-    check_positive("input_torque_nm", input_torque_nm)?;
-    for (i, &z) in teeth.iter().enumerate() {
-        if z < 5 {
-            return Err(Error::invalid(format!("teeth[{i}]"), z, "an integer >= 5"));
-        }
-    }
+    check_inputs(teeth, input_torque_nm, limits)?;
     let [z1, z2, z3, z4] = teeth;
     let t1 = input_torque_nm * 1e3;
     let mut stages = [
