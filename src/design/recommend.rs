@@ -261,10 +261,12 @@ pub fn candidate_design(base: &Design, set: &ToothSet, sizes: &[StageSize; 2]) -
 }
 
 /// Lower bound of the gear mass (kg) of a tooth set: both stresses depend on
-/// the module and face width only through `m^2 b`, so the continuous optimum
-/// of each stage, ignoring the b/m and range limits, is the largest `m^2 b`
-/// that bending (pinion and wheel) and contact demand, and its mass is
-/// `rho pi/4 m^2 b (zp^2 + zw^2)`. Used to pick which sets to size exactly.
+/// the module and face width only through `m^2 b`, so each stage needs at
+/// least the largest `m^2 b` that bending (pinion and wheel), contact and
+/// the smallest module and face width demand, and its mass is
+/// `rho pi/4 m^2 b (zp^2 + zw^2)`; infinite when the centre distance, module
+/// and face-width limits cannot give that `m^2 b`. Used to pick which sets
+/// to size exactly.
 pub fn mass_lower_bound(set: &ToothSet, torque_nm: f64, l: &SizingLimits) -> f64 {
     let z = set.teeth.map(|v| v as f64);
     let ze = elasticity_factor(l.youngs_modulus_mpa, l.poisson);
@@ -280,7 +282,20 @@ pub fn mass_lower_bound(set: &ToothSet, torque_nm: f64, l: &SizingLimits) -> f64
         let zz = ze * zh * contact_ratio_factor(set.contact_ratio[s]);
         let contact = zz * zz * 2.0 * k * torque * (u + 1.0)
             / (l.allowable_contact_mpa.powi(2) * zp * zp * u);
-        let m2b = bend.max(contact); // mm^3
+        // The geometric limits bound m^2 b too: m >= m_min and b >= max(b_min,
+        // lo m); the centre distance caps m, and b <= min(b_max, hi m) caps
+        // m^2 b (a set that cannot fit sorts last).
+        let (m_min, _) = l.module_mm;
+        let (lo, hi) = l.face_width_to_module;
+        let geometric = m_min * m_min * l.face_width_mm.0.max(lo * m_min);
+        let m_top = l
+            .centre_distance_max_mm
+            .map_or(l.module_mm.1, |a| l.module_mm.1.min(2.0 * a / (zp + zw)));
+        let m2b_top = m_top * m_top * l.face_width_mm.1.min(hi * m_top);
+        let m2b = bend.max(contact).max(geometric); // mm^3
+        if m_top < m_min || m2b > m2b_top * (1.0 + 1e-9) {
+            return f64::INFINITY;
+        }
         mass += l.density_kg_m3 * std::f64::consts::FRAC_PI_4 * m2b * (zp * zp + zw * zw) * 1e-9;
         torque *= u;
     }
@@ -850,6 +865,43 @@ pub fn recommend(
 #[cfg(test)]
 mod tests {
     use super::hunting_first;
+
+    /// Regression: with `allowable_bending_mpa = 5000` the bound ignored the
+    /// geometric limits, so the 200 "lightest" sets were huge tooth counts
+    /// that no module fits ("200 sized, 0 feasible").
+    #[test]
+    fn mass_bound_respects_the_geometric_limits() {
+        use super::super::enumerate::{EnumerateSettings, Rational, enumerate};
+        use super::super::sizing::SizingLimits;
+        use super::mass_lower_bound;
+        let l = SizingLimits {
+            allowable_bending_mpa: 5000.0,
+            allowable_contact_mpa: 5000.0,
+            face_width_to_module: (8.0, 16.0),
+            module_mm: (1.0, 4.0),
+            face_width_mm: (8.0, 40.0),
+            centre_distance_max_mm: Some(110.0),
+            ..SizingLimits::default()
+        };
+        let s = EnumerateSettings::new(Rational::parse_decimal("ratio", "2.57").unwrap());
+        let sets = enumerate(&s).unwrap();
+        let find = |t: [u32; 4]| sets.iter().find(|x| x.teeth == t).unwrap();
+        // 122/149/72/150 needs m <= 2 a / (z3 + z4) = 0.99 mm < m_min.
+        assert_eq!(
+            mass_lower_bound(find([122, 149, 72, 150]), 120.0, &l),
+            f64::INFINITY
+        );
+        let small = mass_lower_bound(find([19, 25, 20, 39]), 120.0, &l);
+        assert!(small.is_finite() && small > 0.0);
+        // The bound is at least the mass of the smallest allowed gears.
+        let z: [f64; 4] = [19.0, 25.0, 20.0, 39.0];
+        let least = 7850.0
+            * std::f64::consts::FRAC_PI_4
+            * 8.0
+            * (z.iter().map(|v| v * v).sum::<f64>())
+            * 1e-9;
+        assert!(small >= least * (1.0 - 1e-12), "{small} vs {least}");
+    }
 
     #[test]
     fn hunting_sets_move_up_only_within_the_tie_tolerance() {
