@@ -45,6 +45,7 @@ fn sized_geometry_passes_the_rating_of_the_built_design() {
     let teeth = [19, 25, 20, 39];
     let shift = [0.0; 4];
     let limits = wide_limits(&base, p);
+    let mut last_mass = 0.0;
     for kv in [[1.0, 1.0], [2.0, 3.0], [3.1, 4.2]] {
         let at = [9000.0, 14000.0];
         let kvs = [0, 1].map(|s| SizingKv::Model {
@@ -88,7 +89,11 @@ fn sized_geometry_passes_the_rating_of_the_built_design() {
         }
         // A higher K_v never gives a lighter gear set.
         let mass: f64 = stages.iter().map(|s| s.snapped.mass_kg).sum();
-        assert!(mass > 0.0);
+        assert!(
+            mass >= last_mass,
+            "K_v {kv:?}: {mass} kg after {last_mass} kg"
+        );
+        last_mass = mass;
     }
 }
 

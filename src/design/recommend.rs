@@ -429,15 +429,6 @@ fn loop_step(kv: [f64; 2], source: &str, sized: Option<(&[StageSize; 2], f64)>) 
     }
 }
 
-/// Take the loads, converged speed count and optimum phasing of a full
-/// check for the loop's next band evaluations; returns the check.
-fn adopt(c: CheckReport, loads: &mut Loads, speeds: &mut usize, phi2: &mut f64) -> CheckReport {
-    *loads = c.loads.clone();
-    *speeds = c.objective.speeds;
-    *phi2 = c.optimal_phi2;
-    c
-}
-
 /// The sizing loop of one set (docs/sizing.md): `sizes` come from the
 /// sizing with ISO 6336-1 method B `K_v`. Each geometry gets the model's
 /// `K_v` per stage from the band at one phasing ([`band_loads`]: the as-drawn
@@ -490,68 +481,64 @@ fn close_loop(
     loop {
         let full = check.is_some() && source == "model";
         let passes = super::rate::rate_design(&design, &loads)?.is_none_or(|r| r.pass);
-        if passes {
-            if full {
+        if passes && full {
+            break;
+        }
+        // A geometry that passes with the band's K_v, or that was sized for
+        // its K_v yet fails (the rating's speed-dependent factors moved),
+        // gets a full check, which decides.
+        let mut want_check = passes;
+        if !passes {
+            if sizings == MAX_LOOP_SIZINGS {
+                outcome = format!("{MAX_LOOP_SIZINGS} re-sizings and the geometry still fails");
                 break;
             }
+            // K_v is never lowered: the geometry only grows, so the loop ends.
+            let kv = raise_kv(used, &loads);
+            used = Some(kv);
+            sizings += 1;
+            match size_rated(base, set, limits, kv)? {
+                Err(reason) => {
+                    steps.push(loop_step(kv_values(&kv), source, None));
+                    outcome = format!(
+                        "re-sizing with the model's K_v = {:.2} / {:.2} finds no size: {reason}",
+                        kv_values(&kv)[0],
+                        kv_values(&kv)[1]
+                    );
+                    break;
+                }
+                Ok((new, new_mass)) => {
+                    steps.push(loop_step(kv_values(&kv), source, Some((&new, new_mass))));
+                    if same_geometry(&new, &sizes) {
+                        if full {
+                            outcome =
+                                "the geometry sized for the model's K_v fails its rating".into();
+                            break;
+                        }
+                        want_check = true;
+                    } else {
+                        sizes = new;
+                        mass = new_mass;
+                        design = candidate_design(base, set, &sizes)?;
+                        train = train_from_design(&design)?;
+                        loads = band(&design, &train, speeds, phi2)?;
+                        source = "model (band)";
+                    }
+                }
+            }
+        }
+        if want_check {
             if full_checks == MAX_LOOP_CHECKS {
                 outcome = format!("{MAX_LOOP_CHECKS} full checks");
                 break;
             }
-            check = Some(adopt(
-                full_check(&design, &train)?,
-                &mut loads,
-                &mut speeds,
-                &mut phi2,
-            ));
+            let c = full_check(&design, &train)?;
+            loads = c.loads.clone();
+            speeds = c.objective.speeds;
+            phi2 = c.optimal_phi2;
+            check = Some(c);
             full_checks += 1;
             source = "model";
-            continue;
-        }
-        if sizings == MAX_LOOP_SIZINGS {
-            outcome = format!("{MAX_LOOP_SIZINGS} re-sizings and the geometry still fails");
-            break;
-        }
-        // K_v is never lowered: the geometry only grows, so the loop ends.
-        let kv = raise_kv(used, &loads);
-        used = Some(kv);
-        sizings += 1;
-        match size_rated(base, set, limits, kv)? {
-            Err(reason) => {
-                steps.push(loop_step(kv_values(&kv), source, None));
-                outcome = format!(
-                    "re-sizing with the model's K_v = {:.2} / {:.2} finds no size: {reason}",
-                    kv_values(&kv)[0],
-                    kv_values(&kv)[1]
-                );
-                break;
-            }
-            Ok((new, new_mass)) => {
-                steps.push(loop_step(kv_values(&kv), source, Some((&new, new_mass))));
-                if same_geometry(&new, &sizes) {
-                    // Sized for its K_v yet failing: the rating's speed-
-                    // dependent factors moved; a full check decides.
-                    if full || full_checks == MAX_LOOP_CHECKS {
-                        outcome = "the geometry sized for the model's K_v fails its rating".into();
-                        break;
-                    }
-                    check = Some(adopt(
-                        full_check(&design, &train)?,
-                        &mut loads,
-                        &mut speeds,
-                        &mut phi2,
-                    ));
-                    full_checks += 1;
-                    source = "model";
-                    continue;
-                }
-                sizes = new;
-                mass = new_mass;
-                design = candidate_design(base, set, &sizes)?;
-                train = train_from_design(&design)?;
-                loads = band(&design, &train, speeds, phi2)?;
-                source = "model (band)";
-            }
         }
     }
     // The final geometry's own full check.

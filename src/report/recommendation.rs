@@ -58,17 +58,9 @@ pub fn recommendation_report(
         Some(c) if passes(c) => {
             let _ = writeln!(
                 md,
-                "## Decision\n\nChoose rank 1, teeth {}/{}/{}/{} (modules {} / {} mm, face widths {} / {} mm, {} kg): \
-                 the lowest vibration at the mounting a reviewer would use of the {}. {}\n",
-                c.teeth[0],
-                c.teeth[1],
-                c.teeth[2],
-                c.teeth[3],
-                c.module_mm[0],
-                c.module_mm[1],
-                f(c.face_width_mm[0], 1),
-                f(c.face_width_mm[1], 1),
-                f(c.mass_kg, 2),
+                "## Decision\n\nChoose rank 1, {}: the lowest vibration at the mounting a reviewer would use \
+                 of the {}. {}\n",
+                set_words(c),
                 if c.rating.is_some() {
                     format!(
                         "{} of {} analysed sets that pass their ISO 6336 rating with the model's dynamic factor",
@@ -89,21 +81,12 @@ pub fn recommendation_report(
                 md,
                 "## Decision\n\n**Do not build any of the {} analysed sets: none passes its ISO 6336 rating with the \
                  dynamic factor the model predicts over the band.** The sizing cannot give these gears enough load \
-                 capacity within the base design's [limits]. Rank 1, teeth {}/{}/{}/{} (modules {} / {} mm, face widths \
-                 {} / {} mm, {} kg), fails: {}.{outcome} What would change it: larger limits (face width, centre \
+                 capacity within the base design's [limits]. Rank 1, {}, fails: {}.{outcome} What would change it: larger limits (face width, centre \
                  distance, module), lower transmission error (accuracy grade, profile modification), more damping, or \
                  a speed band clear of the resonances listed below; the loop of every candidate is in the table and its \
                  section.\n",
                 rec.candidates.len(),
-                c.teeth[0],
-                c.teeth[1],
-                c.teeth[2],
-                c.teeth[3],
-                c.module_mm[0],
-                c.module_mm[1],
-                f(c.face_width_mm[0], 1),
-                f(c.face_width_mm[1], 1),
-                f(c.mass_kg, 2),
+                set_words(c),
                 c.rating
                     .as_ref()
                     .map(|r| r.flags.join("; "))
@@ -391,4 +374,21 @@ fn loop_section(l: &SizingLoop) -> String {
     }
     md.push('\n');
     md
+}
+
+/// A candidate in words: `teeth 20/27/18/34 (modules 3 / 4 mm, face widths
+/// 44.5 / 50.0 mm, 10.09 kg)`.
+fn set_words(c: &Candidate) -> String {
+    format!(
+        "teeth {}/{}/{}/{} (modules {} / {} mm, face widths {} / {} mm, {} kg)",
+        c.teeth[0],
+        c.teeth[1],
+        c.teeth[2],
+        c.teeth[3],
+        c.module_mm[0],
+        c.module_mm[1],
+        f(c.face_width_mm[0], 1),
+        f(c.face_width_mm[1], 1),
+        f(c.mass_kg, 2)
+    )
 }
