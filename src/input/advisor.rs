@@ -1,0 +1,180 @@
+//! The `[advisor]` section: the phasing screen and search settings.
+
+use serde::{Deserialize, Serialize};
+
+use super::common::*;
+use crate::design::objective::Directions;
+use crate::error::{Error, Result, check_non_negative};
+
+/// Settings of the phasing screen and search (`[advisor]`). The objective
+/// they define is documented in docs/advice.md.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AdvisorSpec {
+    /// Speeds over the operating band in the objective: `None` (`"auto"`,
+    /// default) refines a uniform grid until the objective converges; an
+    /// integer in [1, 2049] fixes the count (no refinement).
+    pub speeds: Option<usize>,
+    /// Sweep directions of the objective: `"both"` (default: run-up, then
+    /// run-down from its last state), `"up"`, `"down"` or `"independent"`
+    /// (every speed from the initial state).
+    pub directions: Directions,
+    /// Convergence tolerance of the speed-grid refinement on the objective,
+    /// % (relative), in (0, 100]; default 0.5.
+    pub objective_tol_pct: f64,
+    /// Convergence tolerance on the reduction against the worst phasing,
+    /// percentage points, in (0, 100]; default 0.5.
+    pub reduction_tol_pp: f64,
+    /// Largest speed count of the refinement, in [3, 2049]; default 513.
+    pub max_speeds: usize,
+    /// Rank hunting-tooth sets (gcd(z1, z2) = gcd(z3, z4) = 1) first among
+    /// sets within `tie_tolerance_pct` of each other in vibration and mass;
+    /// default true.
+    pub prefer_hunting: bool,
+    /// Relative tie tolerance of vibration and mass for `prefer_hunting`, %,
+    /// in [0, 100]; default 1.
+    pub tie_tolerance_pct: f64,
+    /// Weights of the RMS of `[q1, q2, q3, q1', q2', q3']` in the objective,
+    /// each >= 0, not all 0; default `[0, 0, 0, 1, 1, 0]` (both mesh velocities).
+    pub weights: [f64; 6],
+    /// gcd-rule threshold: phasing matters when `Phi_2 >= threshold`, in (0, 1]; default 0.05.
+    pub threshold: f64,
+    /// Measured spread (%) above which phasing is said to matter, in (0, 100]; default 1.
+    pub spread_threshold_pct: f64,
+    /// Grid points of the phasing search over one range, in [3, 1000]; default 12.
+    pub grid_points: usize,
+    /// Mounting tolerance of gear 3 on its shaft, degrees, in [0, 10]; default 0.5.
+    pub mounting_tolerance_deg: f64,
+}
+
+impl Default for AdvisorSpec {
+    fn default() -> Self {
+        AdvisorSpec {
+            speeds: None,
+            directions: Directions::Both,
+            objective_tol_pct: 0.5,
+            reduction_tol_pp: 0.5,
+            max_speeds: 513,
+            prefer_hunting: true,
+            tie_tolerance_pct: 1.0,
+            weights: [0.0, 0.0, 0.0, 1.0, 1.0, 0.0],
+            threshold: 0.05,
+            spread_threshold_pct: 1.0,
+            grid_points: 12,
+            mounting_tolerance_deg: 0.5,
+        }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawAdvisor {
+    pub(super) speeds: Option<IntOrWord>,
+    pub(super) directions: Option<String>,
+    pub(super) objective_tol_pct: Option<f64>,
+    pub(super) reduction_tol_pp: Option<f64>,
+    pub(super) max_speeds: Option<i64>,
+    pub(super) prefer_hunting: Option<bool>,
+    pub(super) tie_tolerance_pct: Option<f64>,
+    pub(super) weights: Option<Vec<f64>>,
+    pub(super) threshold: Option<f64>,
+    pub(super) spread_threshold_pct: Option<f64>,
+    pub(super) grid_points: Option<i64>,
+    pub(super) mounting_tolerance_deg: Option<f64>,
+}
+
+pub(super) fn check_advisor(raw: Option<RawAdvisor>) -> Result<AdvisorSpec> {
+    let d = AdvisorSpec::default();
+    let Some(r) = raw else { return Ok(d) };
+    let weights = match r.weights {
+        None => d.weights,
+        Some(w) => {
+            let w = each::<6>("advisor.weights", w, check_non_negative)?;
+            if w.iter().all(|x| *x == 0.0) {
+                return Err(Error::invalid(
+                    "advisor.weights",
+                    format!("{w:?}"),
+                    "at least one weight > 0",
+                ));
+            }
+            w
+        }
+    };
+    let pct = |field: &str, v: Option<f64>, dflt: f64| -> Result<f64> {
+        v.map(|v| check_interval(field, v, (0.0, false), (100.0, true)))
+            .transpose()
+            .map(|v| v.unwrap_or(dflt))
+    };
+    let directions = match r.directions {
+        None => d.directions,
+        Some(w) => Directions::parse(&w).ok_or_else(|| {
+            Error::invalid(
+                "advisor.directions",
+                format!("{w:?}"),
+                "one of \"both\", \"up\", \"down\", \"independent\"",
+            )
+        })?,
+    };
+    Ok(AdvisorSpec {
+        speeds: match r.speeds {
+            None => d.speeds,
+            Some(v) => int_or_auto("advisor.speeds", v, (1, 2049))?.map(|v| v as usize),
+        },
+        directions,
+        objective_tol_pct: pct(
+            "advisor.objective_tol_pct",
+            r.objective_tol_pct,
+            d.objective_tol_pct,
+        )?,
+        reduction_tol_pp: pct(
+            "advisor.reduction_tol_pp",
+            r.reduction_tol_pp,
+            d.reduction_tol_pp,
+        )?,
+        prefer_hunting: r.prefer_hunting.unwrap_or(d.prefer_hunting),
+        tie_tolerance_pct: r
+            .tie_tolerance_pct
+            .map(|v| check_interval("advisor.tie_tolerance_pct", v, (0.0, true), (100.0, true)))
+            .transpose()?
+            .unwrap_or(d.tie_tolerance_pct),
+        max_speeds: r
+            .max_speeds
+            .map(|v| check_int("advisor.max_speeds", v, (3, 2049)))
+            .transpose()?
+            .map_or(d.max_speeds, |v| v as usize),
+        weights,
+        threshold: r
+            .threshold
+            .map(|v| check_interval("advisor.threshold", v, (0.0, false), (1.0, true)))
+            .transpose()?
+            .unwrap_or(d.threshold),
+        spread_threshold_pct: r
+            .spread_threshold_pct
+            .map(|v| {
+                check_interval(
+                    "advisor.spread_threshold_pct",
+                    v,
+                    (0.0, false),
+                    (100.0, true),
+                )
+            })
+            .transpose()?
+            .unwrap_or(d.spread_threshold_pct),
+        grid_points: r
+            .grid_points
+            .map(|v| check_int("advisor.grid_points", v, (3, 1000)))
+            .transpose()?
+            .map_or(d.grid_points, |v| v as usize),
+        mounting_tolerance_deg: r
+            .mounting_tolerance_deg
+            .map(|v| {
+                check_interval(
+                    "advisor.mounting_tolerance_deg",
+                    v,
+                    (0.0, true),
+                    (10.0, true),
+                )
+            })
+            .transpose()?
+            .unwrap_or(d.mounting_tolerance_deg),
+    })
+}
