@@ -180,23 +180,42 @@ pub fn check_plausible(design: &Design) -> Vec<Implausible> {
         let d = g.module_mm[s] * zf[2 * s];
         let line_load = 2000.0 * torque / d / g.face_width_mm[s];
         if outside(line_load, LINE_LOAD_N_MM) {
-            add(
-                if s == 0 {
-                    "operating.input_torque_nm".into()
-                } else {
-                    "operating.input_torque_nm (stage 2)".into()
-                },
-                format!(
-                    "{} N m (line load F_t/b = {line_load:.3} N/mm in stage {})",
-                    p.torque_nm,
-                    s + 1
+            let stage = if s == 0 { "" } else { " (stage 2)" };
+            let high = line_load > LINE_LOAD_N_MM.1;
+            let (field, value, slip) = match design.operating.input_power_kw {
+                Some(kw) => (
+                    format!("operating.input_power_kw{stage}"),
+                    format!(
+                        "{kw} kW, i.e. {:.2} N m at {top_rpm} rpm (line load F_t/b = \
+                         {line_load:.3} N/mm in stage {})",
+                        p.torque_nm,
+                        s + 1
+                    ),
+                    if high {
+                        "a power in W typed as kW, or gears far too small for it?"
+                    } else {
+                        "a power in MW typed as kW, or gears far too large for it?"
+                    },
                 ),
+                None => (
+                    format!("operating.input_torque_nm{stage}"),
+                    format!(
+                        "{} N m (line load F_t/b = {line_load:.3} N/mm in stage {})",
+                        p.torque_nm,
+                        s + 1
+                    ),
+                    if high {
+                        "a torque in N mm typed as N m, or gears far too small for it?"
+                    } else {
+                        "a torque in kN m typed as N m, or gears far too large for it?"
+                    },
+                ),
+            };
+            add(
+                field,
+                value,
                 format!("F_t/b in [{}, {}] N/mm", LINE_LOAD_N_MM.0, LINE_LOAD_N_MM.1),
-                if line_load > LINE_LOAD_N_MM.1 {
-                    "a torque in N mm typed as N m, or gears far too small for it?"
-                } else {
-                    "a torque in kN m typed as N m, or gears far too large for it?"
-                },
+                slip,
             );
         }
         let v = PI * d * rpm / 60_000.0;

@@ -5,7 +5,8 @@ use serde::{Deserialize, Serialize};
 use super::common::*;
 use crate::error::{Result, check_positive};
 
-/// Gear material (isotropic, linear elastic).
+/// Gear material (isotropic, linear elastic). Every key defaults to steel
+/// ([`MaterialSpec::STEEL`]), and the whole `[material]` section may be left out.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MaterialSpec {
     /// Young's modulus E, MPa (N/mm^2), > 0.
@@ -16,18 +17,42 @@ pub struct MaterialSpec {
     pub density_kg_m3: f64,
 }
 
+impl MaterialSpec {
+    /// Steel: E = 206,000 MPa, nu = 0.3, rho = 7850 kg/m^3 (the ISO 6336
+    /// reference values for steel gears).
+    pub const STEEL: MaterialSpec = MaterialSpec {
+        youngs_modulus_mpa: 2.06e5,
+        poisson: 0.3,
+        density_kg_m3: 7850.0,
+    };
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawMaterial {
-    pub(super) youngs_modulus_mpa: f64,
-    pub(super) poisson: f64,
-    pub(super) density_kg_m3: f64,
+    pub(super) youngs_modulus_mpa: Option<f64>,
+    pub(super) poisson: Option<f64>,
+    pub(super) density_kg_m3: Option<f64>,
 }
 
-pub(super) fn check_material(m: RawMaterial) -> Result<MaterialSpec> {
+/// The checked `[material]` section; steel where a key (or the section) is absent.
+pub(super) fn check_material(raw: Option<RawMaterial>) -> Result<MaterialSpec> {
+    let d = MaterialSpec::STEEL;
+    let Some(m) = raw else { return Ok(d) };
     Ok(MaterialSpec {
-        youngs_modulus_mpa: check_positive("material.youngs_modulus_mpa", m.youngs_modulus_mpa)?,
-        poisson: check_interval("material.poisson", m.poisson, (0.0, false), (0.5, false))?,
-        density_kg_m3: check_positive("material.density_kg_m3", m.density_kg_m3)?,
+        youngs_modulus_mpa: check_positive(
+            "material.youngs_modulus_mpa",
+            m.youngs_modulus_mpa.unwrap_or(d.youngs_modulus_mpa),
+        )?,
+        poisson: check_interval(
+            "material.poisson",
+            m.poisson.unwrap_or(d.poisson),
+            (0.0, false),
+            (0.5, false),
+        )?,
+        density_kg_m3: check_positive(
+            "material.density_kg_m3",
+            m.density_kg_m3.unwrap_or(d.density_kg_m3),
+        )?,
     })
 }

@@ -311,7 +311,7 @@ pub(super) fn check(raw: RawDesign, origin: &Path) -> Result<Design> {
                 return Err(structural(
                     origin,
                     "no design data: give either a [dimensionless] section or the physical \
-                     sections [gears], [material], [mesh] and [shaft]",
+                     sections [gears], [mesh] and [shaft] (and [material], default steel)",
                 ));
             }
             let need = |name: &str| {
@@ -319,16 +319,15 @@ pub(super) fn check(raw: RawDesign, origin: &Path) -> Result<Design> {
                     origin,
                     format!(
                         "missing section [{name}]: a physical design needs [gears], \
-                         [material], [mesh] and [shaft] (found [{}])",
+                         [mesh] and [shaft], with [material] defaulting to steel (found [{}])",
                         physical_sections.join("], [")
                     ),
                 )
             };
             let gears = raw.gears.ok_or_else(|| need("gears"))?;
-            let material = raw.material.ok_or_else(|| need("material"))?;
             let mesh = raw.mesh.ok_or_else(|| need("mesh"))?;
             let shaft = raw.shaft.ok_or_else(|| need("shaft"))?;
-            let material = check_material(material)?;
+            let material = check_material(raw.material)?;
             let gears = check_gears(gears, &teeth)?;
             let mesh = check_mesh(mesh, &teeth, &gears)?;
             let shaft = check_shaft(shaft, &material, origin)?;

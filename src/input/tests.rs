@@ -623,3 +623,108 @@ fn override_errors_name_the_argument() {
         parse(&bad).unwrap_err().to_string()
     );
 }
+
+#[test]
+fn input_power_gives_the_torque_at_the_top_speed() {
+    // 100 N m at 6000 rpm is 62.83 kW: the same design from the power.
+    let kw = 100.0 * 6000.0 * std::f64::consts::TAU / 60.0 / 1e3;
+    let text = edit(
+        TABLE2,
+        "input_torque_nm = 100.0\n",
+        &format!("input_power_kw = {kw}\n"),
+    );
+    let d = parse(&text).unwrap();
+    assert_relative_eq!(physical(&d).torque_nm, 100.0, max_relative = 1e-12);
+    assert_eq!(d.operating.input_power_kw, Some(kw));
+    // Given the torque, no power is recorded (and none is serialised).
+    let t = parse(TABLE2).unwrap();
+    assert_eq!(t.operating.input_power_kw, None);
+    assert!(
+        !serde_json::to_string(&t.operating)
+            .unwrap()
+            .contains("power")
+    );
+    // Both, or neither, or out of range: errors naming the keys.
+    let both = edit(
+        TABLE2,
+        "input_torque_nm = 100.0\n",
+        "input_torque_nm = 100.0\ninput_power_kw = 60.0\n",
+    );
+    assert_contains(
+        &err(&both),
+        &[
+            "operating.input_torque_nm",
+            "operating.input_power_kw",
+            "not both",
+        ],
+    );
+    let neither = edit(TABLE2, "input_torque_nm = 100.0\n", "");
+    assert_contains(&err(&neither), &["operating.input_power_kw"]);
+    let negative = edit(TABLE2, "input_torque_nm = 100.0\n", "input_power_kw = -5\n");
+    assert_contains(&err(&negative), &["operating.input_power_kw", "-5"]);
+    let dimless = edit(
+        BUILTIN_PAPER_DESIGN,
+        "[operating]\n",
+        "[operating]\ninput_power_kw = 5.0\n",
+    );
+    assert_contains(
+        &err(&dimless),
+        &["operating.input_power_kw", "physical form"],
+    );
+}
+
+#[test]
+fn a_single_speed_may_be_a_scalar() {
+    let text = edit(
+        TABLE2,
+        "input_speed_rpm = [1000.0, 6000.0]",
+        "input_speed_rpm = 1500",
+    );
+    assert_eq!(
+        parse(&text).unwrap().operating.speed_rpm,
+        Some([1500.0, 1500.0])
+    );
+    let zero = edit(
+        TABLE2,
+        "input_speed_rpm = [1000.0, 6000.0]",
+        "input_speed_rpm = 0",
+    );
+    assert_contains(&err(&zero), &["operating.input_speed_rpm", "0"]);
+    let text = edit(BUILTIN_PAPER_DESIGN, "omega1 = [0.2, 2.2]", "omega1 = 0.8");
+    assert_eq!(parse(&text).unwrap().operating.omega1, Some([0.8, 0.8]));
+}
+
+#[test]
+fn standard_values_have_defaults() {
+    // Pressure angle 20 deg, no profile shift, steel: the same design
+    // whether written out or left to the defaults.
+    let full = parse(TABLE2).unwrap();
+    let mut short = edit(TABLE2, "pressure_angle_deg = 20.0\n", "");
+    short = edit(&short, "profile_shift = [0.0, 0.0, 0.0, 0.0]\n", "");
+    short = edit(
+        &short,
+        "youngs_modulus_mpa = 2.0e5\n",
+        "youngs_modulus_mpa = 2.06e5\n",
+    );
+    let steel = parse(&short).unwrap();
+    let omitted = parse(&edit(
+        &short,
+        "[material]\nyoungs_modulus_mpa = 2.06e5\npoisson = 0.3\ndensity_kg_m3 = 7850.0\n",
+        "",
+    ))
+    .unwrap();
+    assert_eq!(steel, omitted);
+    let (f, s) = (physical(&full), physical(&steel));
+    assert_eq!(s.gears.pressure_angle_deg, 20.0);
+    assert_eq!(s.gears.profile_shift, [0.0; 4]);
+    assert_eq!(s.material, MaterialSpec::STEEL);
+    assert_eq!(f.gears, s.gears);
+    // A [material] section alone still marks the physical form, so mixing
+    // it with [dimensionless] is refused.
+    let mixed = edit(
+        BUILTIN_PAPER_DESIGN,
+        "[numerics]",
+        "[material]\npoisson = 0.3\n[numerics]",
+    );
+    assert_contains(&err(&mixed), &["[dimensionless]", "[material]"]);
+}

@@ -30,6 +30,17 @@ pub fn md_text(text: &str) -> String {
     out
 }
 
+/// The input torque as the report states it, N m: the value, and where it
+/// came from when the design gave the power (`input_power_kw`) instead.
+pub fn torque_text(design: &crate::input::Design, torque_nm: f64) -> String {
+    match (design.operating.input_power_kw, design.operating.speed_rpm) {
+        (Some(kw), Some([_, hi])) => {
+            format!("{torque_nm:.2} N m (from P = {kw} kW at the top speed, {hi} rpm)")
+        }
+        _ => format!("{torque_nm} N m"),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #[test]

@@ -118,10 +118,10 @@ pub fn recommendation_report(
         };
         let _ = writeln!(
             md,
-            "Input torque {} N m, speed band {}-{} rpm, material E = {} MPa, density {} kg/m^3. Limits: \
+            "Input torque {}, speed band {}-{} rpm, material E = {} MPa, density {} kg/m^3. Limits: \
              {stresses}b/m [{}, {}], module [{}, {}] mm, face width [{}, {}] mm, centre distance per stage {} (from \
              the base design's [limits]; gearopt defaults where absent).\n",
-            p.torque_nm,
+            super::torque_text(base, p.torque_nm),
             f(band[0], 0),
             f(band[1], 0),
             p.material.youngs_modulus_mpa,

@@ -146,8 +146,8 @@ pub fn inputs_section(
             );
             let _ = writeln!(
                 md,
-                "| input torque; static mesh forces | {} N m; {} N, {} N |",
-                p.torque_nm,
+                "| input torque; static mesh forces | {}; {} N, {} N |",
+                super::torque_text(design, p.torque_nm),
                 f(sc.static_mesh_forces_n()[0], 1),
                 f(sc.static_mesh_forces_n()[1], 1)
             );
