@@ -240,3 +240,49 @@ fn unit_slips_warn_and_strict_refuses() {
         .unwrap();
     assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"));
 }
+
+/// At a single low speed the objective wiggles in phi_2 on a scale finer
+/// than the mounting tolerance. `check` measured the tolerance loss at the
+/// band's ends only (0.31 %) while J at the rounded mounting itself was
+/// 1.0 % above the optimum, and a Brent run had met a phasing worse than
+/// the reported worst: it recommended a mounting whose gain was within the
+/// tolerance. Now the loss covers the drawn mounting and the extremes cover
+/// every evaluation.
+#[test]
+fn tolerance_loss_covers_the_drawn_mounting() {
+    use gearopt::input::template::{TemplateKind, design_template};
+    let dir = tempfile::tempdir().unwrap();
+    let design = dir.path().join("industrial.toml");
+    let text = design_template(TemplateKind::Industrial)
+        .replace("module_mm = [3.0, 4.5]", "module_mm = [3.0, 4.0]");
+    std::fs::write(&design, text).unwrap();
+    let out = gearopt()
+        .args(["check", "--json", "--quiet"])
+        .arg(&design)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let o = &v["search"]["optimum"];
+    let (best, worst) = (o["best"].as_f64().unwrap(), o["worst"].as_f64().unwrap());
+    for e in o["evaluations"].as_array().unwrap() {
+        let j = e[1].as_f64().unwrap();
+        assert!(best <= j && j <= worst, "{j} outside [{best}, {worst}]");
+    }
+    let loss = v["tolerance_loss_pct"].as_f64().unwrap();
+    let j_drawn = v["sensitivity"]["objective"][1].as_f64().unwrap();
+    assert!(
+        j_drawn <= best * (1.0 + loss / 100.0) * (1.0 + 1e-12),
+        "J at the rounded mounting {j_drawn} above best {best} by more than the loss {loss} %"
+    );
+    // The gain does not survive the tolerance: no mounting is recommended.
+    let reduction = v["reduction_vs_worst_pct"].as_f64().unwrap();
+    assert!(loss > reduction, "loss {loss} %, reduction {reduction} %");
+    assert_eq!(v["matters"], false);
+    assert!(
+        v["decision"]
+            .as_str()
+            .unwrap()
+            .starts_with("Phasing does not matter")
+    );
+}

@@ -7,6 +7,7 @@ mod budget;
 mod chaos;
 mod check;
 mod common;
+mod init;
 mod output;
 mod phasing;
 mod plots;
@@ -41,6 +42,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Write a commented design template (every key with its unit, range and default).
+    Init(init::Args),
     /// Phasing rule for intermediate-shaft teeth z2/z3: does mesh phasing matter?
     Phasing(phasing::Args),
     /// Mesh stiffness of a design: contact ratio, potential energy curve, ISO 6336, Fourier fit.
@@ -111,6 +114,7 @@ pub fn run() -> Result<()> {
 
 fn run_command(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Init(a) => init::run(a),
         Command::Phasing(a) => phasing::run(a),
         Command::Stiffness(a) => stiffness::run(a),
         Command::Simulate(a) => simulate::run(a),

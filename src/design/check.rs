@@ -50,7 +50,8 @@ pub struct Sensitivity {
     pub tolerance_deg: f64,
     /// The same tolerance as a phasing change (cycles): `tol z3 / 360`.
     pub tolerance_phi2: f64,
-    /// Objective at optimum minus, at, and plus the tolerance.
+    /// Objective at the rounded mounting minus the tolerance, at it, and
+    /// plus the tolerance (the loss also weighs the points between).
     pub objective: [f64; 3],
     /// Largest loss against the optimum within the band (%).
     pub worst_loss_pct: f64,
@@ -454,11 +455,18 @@ pub fn check_design_with(
     let mounting = mounting_of(design, train, o.best_x, res)?;
     let rounded_phi = mounting.phi2;
     // (objective, train, phi2) jobs; the indices below follow this order.
-    let mut jobs: Vec<(&BandObjective, &GearTrain, f64)> = vec![
-        (&objective, train, (o.best_x - dphi).rem_euclid(1.0)),
-        (&objective, train, (o.best_x + dphi).rem_euclid(1.0)),
-        (&objective, train, rounded_phi),
-    ];
+    // The drawn mounting is the rounded angle, built within +/- the
+    // tolerance: J on TOLERANCE_SAMPLES points across that band (its ends,
+    // the rounded angle itself in the middle). The objective need not be
+    // smooth in phi_2 (at low speeds it can wiggle on a scale finer than
+    // the tolerance), so the ends alone do not bound the loss.
+    let mut jobs: Vec<(&BandObjective, &GearTrain, f64)> = (0..TOLERANCE_SAMPLES)
+        .map(|i| {
+            let half = (TOLERANCE_SAMPLES / 2) as f64;
+            let off = (i as f64 - half) / half * dphi;
+            (&objective, train, (rounded_phi + off).rem_euclid(1.0))
+        })
+        .collect();
     if let Some(t2) = &doubled {
         jobs.push((&objective, t2, o.best_x));
         jobs.push((&objective, t2, o.worst_x));
@@ -479,7 +487,7 @@ pub fn check_design_with(
         .collect::<Result<_>>()?;
     let values: Vec<f64> = job_evals.iter().map(|e| e.value).collect();
     let reduction = pct(o.worst, o.best);
-    let mut k = 3;
+    let mut k = TOLERANCE_SAMPLES;
     let (stiff_dj, stiff_dr) = if doubled.is_some() {
         let (b2, w2) = (values[k], values[k + 1]);
         k += 2;
@@ -503,18 +511,23 @@ pub fn check_design_with(
     let reach_values = &values[k..];
     let uncertainty_pct = grid_dj + stiff_dj.unwrap_or(0.0);
     let uncertainty_pp = grid_dr + stiff_dr.unwrap_or(0.0);
-    let (lo, hi, at_round) = (values[0], values[1], values[2]);
-    // J rises away from the optimum, so the band's ends bound the loss;
+    let tol_band = &values[..TOLERANCE_SAMPLES];
+    let (lo, hi, at_round) = (
+        tol_band[0],
+        tol_band[TOLERANCE_SAMPLES - 1],
+        tol_band[TOLERANCE_SAMPLES / 2],
+    );
+    // The loss is the largest J of the tolerance band against the optimum;
     // a band that reaches the worst phasing loses the whole spread.
-    let gap = (o.worst_x - o.best_x).rem_euclid(range);
+    let gap = (o.worst_x - rounded_phi).rem_euclid(range);
     let reaches_worst = gap.min(range - gap) <= dphi;
     let worst_in_band = if reaches_worst {
         o.worst
     } else {
         f64::NEG_INFINITY
     };
-    let tolerance_loss_pct =
-        (lo.max(hi).max(worst_in_band) - o.best) / o.best.max(f64::MIN_POSITIVE) * 100.0;
+    let band_max = tol_band.iter().copied().fold(worst_in_band, f64::max);
+    let tolerance_loss_pct = (band_max - o.best) / o.best.max(f64::MIN_POSITIVE) * 100.0;
     let sensitivity = Sensitivity {
         tolerance_deg: adv.mounting_tolerance_deg,
         tolerance_phi2: dphi,
@@ -858,6 +871,11 @@ fn mounting_of(design: &Design, train: &GearTrain, phi2: f64, res: f64) -> Resul
         datum: None,
     })
 }
+
+/// Points at which the objective is evaluated across the tolerance band of
+/// the drawn mounting (rounded angle +/- tolerance), odd so that the rounded
+/// angle is the middle one.
+const TOLERANCE_SAMPLES: usize = 9;
 
 /// What the decision sentence is made of.
 struct DecisionInputs {

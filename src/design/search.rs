@@ -219,6 +219,17 @@ pub fn optimise_periodic_from(
     // Parallel runs log in any order: sort for determinism.
     extra.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
     evaluations.extend(extra);
+    // A Brent run towards one extremum can pass a point beyond the other
+    // (a narrow peak beside the minimum): the extremes are those of every
+    // evaluation, not only of the runs aimed at them.
+    for &(x, v) in &evaluations {
+        if v < best.1 {
+            best = (x, v);
+        }
+        if v > worst.1 {
+            worst = (x, v);
+        }
+    }
     Ok(PeriodicOptimum {
         best_x: reduce(best.0),
         best: best.1,
@@ -392,6 +403,52 @@ mod tests {
         );
         assert!((o.worst - truth_max.1).abs() < 1e-9);
         assert!((o.at_zero - f(0.0).unwrap()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_extremes_bound_every_evaluation() {
+        // A narrow peak beside the minimum (as J can wiggle in phi_2 at low
+        // speeds): the run towards the minimum meets a point above the
+        // grid's maximum, which must become the worst phasing.
+        let s = SearchSettings {
+            grid_points: 12,
+            refine: 1,
+            xtol: 1e-4,
+            max_iters: 100,
+        };
+        let smooth = |x: f64| 1.0 + 0.1 * (2.0 * PI * x).cos();
+        let plain = optimise_periodic(&|x| Ok(smooth(x)), 1.0, &s).unwrap();
+        // One of the first points the minimum's run tries (a golden-section
+        // point of its cell, the farthest from the minimum at 0.5).
+        let x_peak = plain.evaluations[12..]
+            .iter()
+            .map(|&(x, _)| x)
+            .filter(|x| (x - 0.5).abs() < 1.0 / 12.0)
+            .fold(0.5_f64, |a, x| {
+                if (x - 0.5).abs() > (a - 0.5).abs() {
+                    x
+                } else {
+                    a
+                }
+            });
+        let f = move |x: f64| -> Result<f64> {
+            Ok(smooth(x) + 0.5 * (-((x - x_peak) / 2e-3).powi(2)).exp())
+        };
+        let o = optimise_periodic(&f, 1.0, &s).unwrap();
+        assert!(
+            o.evaluations.iter().any(|&(_, v)| v > 1.2),
+            "the peak was not met"
+        );
+        for &(x, v) in &o.evaluations {
+            assert!(
+                o.best <= v && v <= o.worst,
+                "{v} at {x} outside [{}, {}]",
+                o.best,
+                o.worst
+            );
+        }
+        assert_eq!(f(o.worst_x).unwrap(), o.worst);
+        assert_eq!(f(o.best_x).unwrap(), o.best);
     }
 
     #[test]

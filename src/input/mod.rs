@@ -52,6 +52,7 @@ mod phasing;
 mod rating;
 mod shaft;
 mod stiffness;
+pub mod template;
 #[cfg(test)]
 mod tests;
 

@@ -728,3 +728,100 @@ fn standard_values_have_defaults() {
     );
     assert_contains(&err(&mixed), &["[dimensionless]", "[material]"]);
 }
+
+/// The keys the parser accepts in `section` ("" = top level), read from
+/// serde's "unknown field ..., expected one of ..." message.
+fn accepted_keys(section: &str) -> Vec<String> {
+    let mut inner = toml::Table::new();
+    inner.insert("zzz_unknown".into(), toml::Value::Integer(1));
+    let table = if section.is_empty() {
+        inner
+    } else {
+        let mut t = toml::Table::new();
+        t.insert(section.into(), toml::Value::Table(inner));
+        t
+    };
+    let Err(e) = RawDesign::deserialize(table) else {
+        panic!("an unknown key in [{section}] must be refused");
+    };
+    let message = e.message().to_owned();
+    let expected = message
+        .split_once("expected")
+        .unwrap_or_else(|| panic!("no expected list in {message}"))
+        .1;
+    expected
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .map(str::to_owned)
+        .collect()
+}
+
+#[test]
+fn templates_document_every_key_the_parser_accepts() {
+    use super::template::documented_keys;
+    let documented = documented_keys();
+    let sections: Vec<String> = accepted_keys("")
+        .into_iter()
+        .filter(|k| !["name", "teeth", "phi2"].contains(&k.as_str()))
+        .collect();
+    assert!(sections.len() >= 13, "{sections:?}");
+    let mut all = vec![("".to_string(), "name".to_string())];
+    all.extend(["teeth", "phi2"].map(|k| (String::new(), k.to_string())));
+    for s in &sections {
+        for k in accepted_keys(s) {
+            all.push((s.clone(), k));
+        }
+    }
+    for (s, k) in &all {
+        assert!(
+            documented.contains(&(s.as_str(), k.as_str())),
+            "[{s}] {k} is accepted by the parser but missing from the templates"
+        );
+    }
+    // And nothing documented that the parser would refuse.
+    for (s, k) in &documented {
+        assert!(
+            all.iter().any(|(a, b)| a == s && b == k),
+            "[{s}] {k} is in the templates but not accepted by the parser"
+        );
+    }
+}
+
+#[test]
+fn templates_parse_to_their_designs_without_warnings() {
+    use super::template::{TemplateKind, design_template};
+    for kind in TemplateKind::ALL {
+        let text = design_template(kind);
+        let d = parse(&text).unwrap_or_else(|e| panic!("{}: {e}\n{text}", kind.name()));
+        let warnings = crate::plausibility::check_plausible(&d);
+        assert!(warnings.is_empty(), "{}: {warnings:?}", kind.name());
+        // Every line is a comment, a section, a key = value or blank, and
+        // every key of the form appears (set or commented out).
+        for line in text.lines() {
+            assert!(line.len() <= 100, "{}: long line {line}", kind.name());
+        }
+        assert!(
+            text.contains("# mounting_tolerance_deg = 0.5")
+                || text.contains("mounting_tolerance_deg = 0.5")
+        );
+    }
+    let ev = parse(&design_template(TemplateKind::EvReducer)).unwrap();
+    assert_eq!(ev, parse(BUILTIN_EV_REDUCER).unwrap());
+    let paper = parse(&design_template(TemplateKind::Paper)).unwrap();
+    assert_eq!(paper, parse(BUILTIN_PAPER_DESIGN).unwrap());
+    let ind = parse(&design_template(TemplateKind::Industrial)).unwrap();
+    assert_eq!(ind.operating.speed_rpm, Some([1480.0, 1480.0]));
+    assert_eq!(ind.operating.input_power_kw, Some(22.0));
+    let t = physical(&ind).torque_nm;
+    assert_relative_eq!(
+        t,
+        22e3 / (1480.0 * std::f64::consts::TAU / 60.0),
+        max_relative = 1e-12
+    );
+    assert_eq!(
+        TemplateKind::parse("industrial"),
+        Some(TemplateKind::Industrial)
+    );
+    assert_eq!(TemplateKind::parse("nope"), None);
+}

@@ -1,0 +1,75 @@
+//! `gearopt init`: write a commented design template to start from.
+
+use super::output::{self, json, outln};
+use anyhow::Result;
+use gearopt::input::template::{TemplateKind, design_template};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Flags of `gearopt init`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Starting design: `ev-reducer` (120 N m, 2000-16000 rpm, the base design
+    /// of `recommend`), `industrial` (22 kW at 1480 rpm) or `paper` (the
+    /// paper's 40/20 case, dimensionless).
+    #[arg(long, default_value = "ev-reducer", value_parser = kind)]
+    kind: TemplateKind,
+    /// File to write (`-` for standard output).
+    #[arg(default_value = "design.toml")]
+    path: PathBuf,
+    /// Overwrite an existing file.
+    #[arg(long)]
+    force: bool,
+    /// Print what was written as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+fn kind(s: &str) -> Result<TemplateKind, String> {
+    TemplateKind::parse(s).ok_or_else(|| {
+        let names: Vec<&str> = TemplateKind::ALL.iter().map(|k| k.name()).collect();
+        format!("`{s}` is not a template; one of: {}", names.join(", "))
+    })
+}
+
+#[derive(Serialize)]
+struct Out<'a> {
+    path: &'a Path,
+    kind: &'static str,
+    bytes: usize,
+}
+
+/// Run `gearopt init`.
+pub fn run(a: Args) -> Result<()> {
+    let text = design_template(a.kind);
+    if output::is_stdout(&a.path) {
+        return super::write_file(&a.path, &text);
+    }
+    if !a.force && std::fs::symlink_metadata(&a.path).is_ok() {
+        return Err(super::input_error(format!(
+            "PATH: {} exists; give --force to overwrite it, or another path",
+            a.path.display()
+        )));
+    }
+    output::check_file("PATH", &a.path)?;
+    super::write_file(&a.path, &text)?;
+    if a.json {
+        outln!(
+            "{}",
+            json(&Out {
+                path: &a.path,
+                kind: a.kind.name(),
+                bytes: text.len(),
+            })?
+        )?;
+    } else {
+        outln!(
+            "wrote {} ({} template: every key with its unit, range and default)\n\
+             next: gearopt check {}",
+            a.path.display(),
+            a.kind.name(),
+            a.path.display()
+        )?;
+    }
+    Ok(())
+}
