@@ -54,6 +54,20 @@ pub enum Error {
     },
 }
 
+/// Longest echo of a user's value (or of one line of a parser message) in
+/// an error, characters: a million-element array is not repeated back.
+pub const MAX_ECHO_CHARS: usize = 240;
+
+/// `text` cut to `max` characters, with the full length said.
+pub fn shorten(text: &str, max: usize) -> String {
+    let n = text.chars().count();
+    if n <= max {
+        return text.to_owned();
+    }
+    let head: String = text.chars().take(max).collect();
+    format!("{head}... ({n} characters)")
+}
+
 impl Error {
     /// Shorthand for [`Error::Invalid`].
     pub fn invalid(
@@ -63,8 +77,27 @@ impl Error {
     ) -> Self {
         Error::Invalid {
             field: field.into(),
-            value: value.to_string(),
+            value: shorten(&value.to_string(), MAX_ECHO_CHARS),
             expected: expected.into(),
+        }
+    }
+
+    /// Shorthand for [`Error::Parse`]: every line of the parser's `message`
+    /// cut to [`MAX_ECHO_CHARS`] (toml quotes the offending line, which can
+    /// be megabytes long) and at most 12 lines.
+    pub fn parse(path: impl Into<PathBuf>, message: &str) -> Self {
+        let mut lines: Vec<String> = message
+            .trim_end()
+            .lines()
+            .take(12)
+            .map(|l| shorten(l, MAX_ECHO_CHARS))
+            .collect();
+        if message.trim_end().lines().count() > 12 {
+            lines.push("...".into());
+        }
+        Error::Parse {
+            path: path.into(),
+            message: lines.join("\n"),
         }
     }
 

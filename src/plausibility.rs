@@ -38,6 +38,9 @@ impl std::fmt::Display for Implausible {
     }
 }
 
+/// Plausible module, mm (fine-pitch instrument gears about 0.2, mill
+/// drives about 50).
+pub const MODULE_MM: (f64, f64) = (0.1, 100.0);
 /// Plausible face width over module `b / m`.
 pub const FACE_WIDTH_TO_MODULE: (f64, f64) = (3.0, 30.0);
 /// Plausible Young's modulus, MPa (plastics about 2000-3000, steel 206 000,
@@ -46,7 +49,10 @@ pub const YOUNGS_MODULUS_MPA: (f64, f64) = (1000.0, 450_000.0);
 /// Plausible density, kg/m^3 (plastics about 1000-1400, steel 7850, bronze 8800).
 pub const DENSITY_KG_M3: (f64, f64) = (800.0, 20_000.0);
 /// Plausible total backlash per stage, in modules.
-pub const BACKLASH_MODULES: (f64, f64) = (0.0, 0.25);
+/// Below 0.001 m (2 um at module 2) every displacement of the model, scaled
+/// by the half backlash, becomes enormous; zero-backlash (preloaded) gears
+/// are outside the model anyway.
+pub const BACKLASH_MODULES: (f64, f64) = (0.001, 0.25);
 /// Plausible damping ratios (mesh and shaft).
 pub const DAMPING_RATIO: (f64, f64) = (0.0, 0.3);
 /// Plausible static transmission-error amplitude, um per mm of module.
@@ -82,6 +88,18 @@ pub fn check_plausible(design: &Design) -> Vec<Implausible> {
     let g = &p.gears;
     for s in 0..2 {
         let (b, m) = (g.face_width_mm[s], g.module_mm[s]);
+        if outside(m, MODULE_MM) {
+            add(
+                format!("gears.module_mm[{s}]"),
+                format!("{m} mm"),
+                format!("[{}, {}] mm", MODULE_MM.0, MODULE_MM.1),
+                if m > MODULE_MM.1 {
+                    "um typed as mm?"
+                } else {
+                    "metres typed as mm?"
+                },
+            );
+        }
         if outside(b / m, FACE_WIDTH_TO_MODULE) {
             add(
                 format!("gears.face_width_mm[{s}]"),
@@ -105,11 +123,18 @@ pub fn check_plausible(design: &Design) -> Vec<Implausible> {
                 format!("mesh.backlash_mm[{s}]"),
                 format!("{backlash} mm ({:.3} m)", backlash / m),
                 format!(
-                    "up to {} m = {} mm",
+                    "[{}, {}] m = [{}, {}] mm",
+                    BACKLASH_MODULES.0,
                     BACKLASH_MODULES.1,
+                    BACKLASH_MODULES.0 * m,
                     BACKLASH_MODULES.1 * m
                 ),
-                "a backlash in um typed as mm?",
+                if backlash / m > BACKLASH_MODULES.1 {
+                    "a backlash in um typed as mm?"
+                } else {
+                    "a backlash in m typed as mm, or a preloaded (zero-backlash) mesh, which the \
+                     model does not describe?"
+                },
             );
         }
         let z = p.mesh.damping_ratio[s];

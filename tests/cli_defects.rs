@@ -286,3 +286,81 @@ fn tolerance_loss_covers_the_drawn_mounting() {
             .starts_with("Phasing does not matter")
     );
 }
+
+/// Run `simulate` on Table 2 with one override; (exit code, stderr).
+fn simulate_with(set: &str) -> (Option<i32>, String) {
+    let table2 = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/paper-table2.toml");
+    let out = gearopt()
+        .args(["simulate", "--quiet", "--set", set])
+        .arg(&table2)
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Errors named keys the user never wrote: huge weights gave "invalid phi2
+/// = NaN"; a module of 1e9 mm or a bore of 1e-12 mm "invalid omega1 =
+/// ...". Now each names the user's field (and the design values behind the
+/// derived quantity).
+#[test]
+fn errors_name_the_field_the_user_wrote() {
+    let (code, err) = simulate_with("advisor.weights=[0,0,0,1e308,1e308,0]");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("advisor.weights[3]") && !err.contains("phi2"),
+        "{err}"
+    );
+
+    let (code, err) = simulate_with("gears.module_mm=[1e9,3.0]");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(!err.contains("invalid omega1"), "{err}");
+    assert!(err.contains("gears.module_mm[0] = 1000000000 mm"), "{err}");
+    assert!(err.contains("invalid operating.input_speed_rpm"), "{err}");
+
+    let (code, err) = simulate_with("gears.bore_diameter_mm=[1e-12,30.0,20.0,25.0]");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(!err.contains("invalid omega1"), "{err}");
+    assert!(err.contains("gears.bore_diameter_mm"), "{err}");
+
+    let (code, err) = simulate_with("shaft.torsional_stiffness_nm_per_rad=1e30");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("shaft.torsional_stiffness_nm_per_rad"),
+        "{err}"
+    );
+}
+
+/// A million-element `teeth` array was echoed back as a 4 MB message (the
+/// 1 MB file limit now stops that one first; 200,000 elements still fit).
+#[test]
+fn huge_values_are_not_echoed() {
+    let dir = tempfile::tempdir().unwrap();
+    let design = dir.path().join("huge.toml");
+    let teeth = vec!["21"; 200_000].join(", ");
+    let text = ev_text().replace("teeth = [25, 40, 20, 32]", &format!("teeth = [{teeth}]"));
+    std::fs::write(&design, &text).unwrap();
+    let out = gearopt()
+        .args(["check", "--quiet"])
+        .arg(&design)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.len() < 2000, "{} bytes", err.len());
+    assert!(err.contains("teeth") && err.contains("got 200000"), "{err}");
+    // A type error inside the same array: toml quotes the line, cut too.
+    let floats = vec!["21.5"; 150_000].join(", ");
+    let text = ev_text().replace("teeth = [25, 40, 20, 32]", &format!("teeth = [{floats}]"));
+    std::fs::write(&design, &text).unwrap();
+    let out = gearopt()
+        .args(["check", "--quiet"])
+        .arg(&design)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.len() < 4000, "{} bytes", err.len());
+}

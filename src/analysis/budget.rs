@@ -330,9 +330,10 @@ pub(crate) fn auto_steps_error(train: &GearTrain, omega1: f64, w_max: f64, need:
             format!(
                 "the highest natural frequency is {:.4e} times the stage-1 mesh frequency at {:.0} rpm: \
                  an extreme stiffness or inertia (mesh stiffness {:.4e} / {:.4e} N/m from \
-                 gears.face_width_mm and gears.module_mm, shaft stiffness {:.4e} N m/rad, inertias \
-                 {:.4e} / {:.4e} / {:.4e} / {:.4e} kg m^2) or a very low speed \
-                 (operating.input_speed_rpm)",
+                 gears.face_width_mm and gears.module_mm, shaft stiffness {:.4e} N m/rad from \
+                 shaft.torsional_stiffness_nm_per_rad or shaft.diameter_mm and shaft.length_mm, \
+                 inertias {:.4e} / {:.4e} / {:.4e} / {:.4e} kg m^2 from gears.inertia_kg_mm2 or the \
+                 blanks) or a very low speed (operating.input_speed_rpm)",
                 w_max / omega1,
                 p.rpm_from_omega1(omega1),
                 i.mesh_stiffness_n_per_m[0],

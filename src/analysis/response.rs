@@ -8,6 +8,10 @@
 //! same problem through the generic [`crate::solve::System`] path as the reference that
 //! the fast path must match.
 
+/// Largest dimensionless stage-1 mesh frequency Omega1 the solver accepts
+/// (100 times the characteristic frequency w_n).
+pub const MAX_OMEGA1: f64 = 100.0;
+
 use crate::error::{Error, Result};
 use crate::model::{Coefficients, Excitation, GearTrain, derivative};
 use crate::solve::{DoPri, DoPriSettings, rk4_step};
@@ -286,7 +290,7 @@ impl Plan {
         omega1: f64,
         settings: &SimSettings,
     ) -> Result<Plan> {
-        if !(omega1.is_finite() && omega1 > 0.0 && omega1 <= 100.0) {
+        if !(omega1.is_finite() && omega1 > 0.0 && omega1 <= MAX_OMEGA1) {
             return Err(Error::invalid("omega1", omega1, "a number in (0, 100]"));
         }
         let n_p = match settings.steps_per_period {

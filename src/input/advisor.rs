@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use super::common::*;
 use crate::design::objective::Directions;
-use crate::error::{Error, Result, check_non_negative};
+use crate::error::{Error, Result};
 
 /// Settings of the phasing screen and search (`[advisor]`). The objective
 /// they define is documented in docs/advice.md.
@@ -34,7 +34,8 @@ pub struct AdvisorSpec {
     /// in [0, 100]; default 1.
     pub tie_tolerance_pct: f64,
     /// Weights of the RMS of `[q1, q2, q3, q1', q2', q3']` in the objective,
-    /// each >= 0, not all 0; default `[0, 0, 0, 1, 1, 0]` (both mesh velocities).
+    /// each in [0, 1e6] (only their ratios matter), not all 0; default
+    /// `[0, 0, 0, 1, 1, 0]` (both mesh velocities).
     pub weights: [f64; 6],
     /// gcd-rule threshold: phasing matters when `Phi_2 >= threshold`, in (0, 1]; default 0.05.
     pub threshold: f64,
@@ -82,13 +83,20 @@ pub(super) struct RawAdvisor {
     pub(super) mounting_tolerance_deg: Option<f64>,
 }
 
+/// Largest weight of `advisor.weights`: only the ratios of the weights
+/// matter, and the bound keeps their weighted sum of RMS values finite.
+pub const MAX_WEIGHT: f64 = 1e6;
+
 pub(super) fn check_advisor(raw: Option<RawAdvisor>) -> Result<AdvisorSpec> {
     let d = AdvisorSpec::default();
     let Some(r) = raw else { return Ok(d) };
     let weights = match r.weights {
         None => d.weights,
         Some(w) => {
-            let w = each::<6>("advisor.weights", w, check_non_negative)?;
+            // Only the ratios matter; the bound keeps the weighted sum finite.
+            let w = each::<6>("advisor.weights", w, |f, v| {
+                check_interval(f, v, (0.0, true), (MAX_WEIGHT, true))
+            })?;
             if w.iter().all(|x| *x == 0.0) {
                 return Err(Error::invalid(
                     "advisor.weights",

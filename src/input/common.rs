@@ -80,10 +80,7 @@ impl<'de> Deserialize<'de> for OneOrList {
 /// A structural problem (missing key, mixed forms, key not used with this
 /// choice): reported like a parse error, against the file.
 pub(super) fn structural(origin: &Path, message: impl Into<String>) -> Error {
-    Error::Parse {
-        path: origin.to_path_buf(),
-        message: message.into(),
-    }
+    Error::parse(origin, &message.into())
 }
 
 pub(super) fn missing(origin: &Path, key: &str, why: &str) -> Error {

@@ -223,10 +223,7 @@ pub fn read_design_text(path: &Path) -> Result<String> {
 
 /// Parse and check design text; `origin` is only used in error messages.
 pub fn parse_design(text: &str, origin: &Path) -> Result<Design> {
-    let raw: RawDesign = toml::from_str(text).map_err(|e| Error::Parse {
-        path: origin.to_path_buf(),
-        message: e.to_string().trim_end().to_owned(),
-    })?;
+    let raw: RawDesign = toml::from_str(text).map_err(|e| Error::parse(origin, &e.to_string()))?;
     check(raw, origin)
 }
 

@@ -27,6 +27,10 @@ pub struct Operating {
     pub input_power_kw: Option<f64>,
 }
 
+/// Largest accepted input torque, N m (the largest gear drives, mills and
+/// wind turbines, carry about 1e7 N m).
+pub const INPUT_TORQUE_NM_MAX: f64 = 1e9;
+
 /// Largest accepted input power, kW (a plausibility range is checked
 /// separately; this only keeps the torque finite and meaningful).
 pub const INPUT_POWER_KW_MAX: f64 = 1e6;
@@ -81,7 +85,11 @@ pub(super) fn check_operating_dimensionless(
     Ok(Operating {
         omega1: op
             .omega1
-            .map(|v| check_band_or_value("operating.omega1", v))
+            .map(|v| {
+                let band = check_band_or_value("operating.omega1", v)?;
+                check_interval("operating.omega1[1]", band[1], (0.0, false), (100.0, true))?;
+                Ok::<_, crate::error::Error>(band)
+            })
             .transpose()?,
         speed_rpm: None,
         input_power_kw: None,
@@ -112,7 +120,15 @@ pub(super) fn check_operating_physical(
         .ok_or_else(|| missing(origin, "operating.input_speed_rpm", why))?;
     let speed_rpm = check_band_or_value("operating.input_speed_rpm", speed)?;
     let (torque_nm, input_power_kw) = match (op.input_torque_nm, op.input_power_kw) {
-        (Some(t), None) => (check_positive("operating.input_torque_nm", t)?, None),
+        (Some(t), None) => (
+            check_interval(
+                "operating.input_torque_nm",
+                t,
+                (0.0, false),
+                (INPUT_TORQUE_NM_MAX, true),
+            )?,
+            None,
+        ),
         (None, Some(p)) => {
             let p = check_interval(
                 "operating.input_power_kw",

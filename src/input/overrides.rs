@@ -166,12 +166,8 @@ pub fn parse_design_with(
     if overrides.is_empty() {
         return parse_design(text, origin);
     }
-    let parse_error = |message: String| Error::Parse {
-        path: origin.to_path_buf(),
-        message,
-    };
     let mut table: toml::Table =
-        toml::from_str(text).map_err(|e| parse_error(e.to_string().trim_end().to_owned()))?;
+        toml::from_str(text).map_err(|e| Error::parse(origin, &e.to_string()))?;
     for o in overrides {
         o.apply(&mut table)?;
     }
@@ -216,20 +212,14 @@ pub(super) fn attribute(
         format!(" (in `{within}`)")
     };
     if let Some(o) = overrides.iter().rev().find(|o| related(o)) {
-        return Error::Parse {
-            path: origin.to_path_buf(),
-            message: format!("--set `{}`: {message}{place}", o.arg),
-        };
+        return Error::parse(origin, &format!("--set `{}`: {message}{place}", o.arg));
     }
     // The file's own mistake: report it as for the file alone, with its line.
     match toml::from_str::<RawDesign>(text) {
-        Err(file) => Error::Parse {
-            path: origin.to_path_buf(),
-            message: file.to_string().trim_end().to_owned(),
-        },
-        Ok(_) => Error::Parse {
-            path: origin.to_path_buf(),
-            message: format!("with the --set overrides: {message}{place}"),
-        },
+        Err(file) => Error::parse(origin, &file.to_string()),
+        Ok(_) => Error::parse(
+            origin,
+            &format!("with the --set overrides: {message}{place}"),
+        ),
     }
 }

@@ -394,7 +394,7 @@ const KEYS: &[Key] = &[
         "operating",
         "input_torque_nm",
         Physical,
-        "Input torque T1 on gear 1, N m, > 0; give it or input_power_kw.",
+        "Input torque T1 on gear 1, N m, in (0, 1e9]; give it or input_power_kw.",
         "120.0",
     ),
     key(
@@ -709,8 +709,9 @@ const KEYS: &[Key] = &[
         "advisor",
         "weights",
         Both,
-        "Weights of the RMS of [q1, q2, q3, q1', q2', q3'] in the objective, each >= 0, not \
-         all 0; default [0, 0, 0, 1, 1, 0] (both mesh velocities).",
+        "Weights of the RMS of [q1, q2, q3, q1', q2', q3'] in the objective, each in [0, 1e6] \
+         (only their ratios matter), not all 0; default [0, 0, 0, 1, 1, 0] (both mesh \
+         velocities).",
         "[0.0, 0.0, 0.0, 1.0, 1.0, 0.0]",
     ),
     key(

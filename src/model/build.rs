@@ -343,6 +343,7 @@ pub fn train_from_design(design: &Design) -> Result<GearTrain> {
             };
             let (params, scales) =
                 map_physical(inputs, [stages[0].contact_ratio, stages[1].contact_ratio])?;
+            check_speed_band(design, &scales)?;
             let lo = design
                 .operating
                 .speed_rpm
@@ -373,6 +374,45 @@ pub fn train_from_design(design: &Design) -> Result<GearTrain> {
             })
         }
     }
+}
+
+/// The speed band of a physical design must map to Omega1 in (0, 100]
+/// (the solver's range): otherwise an input error naming the band and the
+/// design values behind w_n = sqrt(k1m / m1), since an extreme Omega1
+/// comes from a unit slip in the geometry, material or inertias, not from
+/// the speed alone.
+fn check_speed_band(design: &Design, scales: &super::physical::PhysicalScales) -> Result<()> {
+    use crate::analysis::response::MAX_OMEGA1;
+    let Some(band) = design.operating.speed_rpm else {
+        return Ok(());
+    };
+    let om = band.map(|r| scales.omega1_from_rpm(r));
+    if om
+        .iter()
+        .all(|o| o.is_finite() && *o > 0.0 && *o <= MAX_OMEGA1)
+    {
+        return Ok(());
+    }
+    let i = &scales.inputs;
+    let wn_hz = scales.w_n_rad_s / std::f64::consts::TAU;
+    let mesh_hz = band.map(|r| r / 60.0 * f64::from(design.teeth[0]));
+    Err(Error::invalid(
+        "operating.input_speed_rpm",
+        format!(
+            "[{}, {}] rpm (stage-1 mesh frequency {:.4e}-{:.4e} Hz, Omega1 = {:.4e}-{:.4e})",
+            band[0], band[1], mesh_hz[0], mesh_hz[1], om[0], om[1]
+        ),
+        format!(
+            "a band with Omega1 = f_mesh1 / f_n in (0, {MAX_OMEGA1}], with the characteristic \
+             frequency f_n = sqrt(k1m / m1) / 2 pi = {wn_hz:.4e} Hz from the mean stage-1 mesh \
+             stiffness k1m = {:.4e} N/m (gears.module_mm, gears.face_width_mm, \
+             gears.bore_diameter_mm, material.youngs_modulus_mpa) and the inertias J1, J2 = \
+             {:.4e}, {:.4e} kg m^2 (gears.inertia_kg_mm2, or the blanks from gears.module_mm, \
+             gears.face_width_mm and material.density_kg_m3); one of them is far off: check \
+             its unit",
+            i.mesh_stiffness_n_per_m[0], i.inertia_kg_m2[0], i.inertia_kg_m2[1]
+        ),
+    ))
 }
 
 /// Solver settings from the design's `[numerics]`.
