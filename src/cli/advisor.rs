@@ -1,7 +1,7 @@
 //! `gearopt enumerate` and `gearopt recommend`.
 
 use super::budget::{BudgetArgs, print_dry_run, threads};
-use super::common::progress_bar;
+use super::common::spinner;
 use super::output::{errln, json, num, out, outln};
 use super::report::{command_line, out_md, split_md};
 use super::{input_error, write_file};
@@ -321,7 +321,6 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
     };
     let train = gearopt::model::build::train_from_design(&base)?;
     let sim_settings = gearopt::model::build::settings_from(&base.numerics);
-    let per = gearopt::design::check::work_estimate(&base, &train, &sim_settings);
     // Enumeration (every record kept), then about one check of the base
     // design per analysed set.
     let analysed = u64::from(a.pool + a.references);
@@ -343,9 +342,16 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
         threads(),
     )?;
     out_md(&a.out, &dir)?;
-    let pb = progress_bar(per * (a.pool + a.references) as u64, quiet, "recommend");
-    let rec = recommend(&base, &settings, &|n| pb.inc(n))?;
-    pb.set_message("report");
+    // The simulations depend on the sizing loop and the grid refinement of
+    // every set: stages and counts, not a bar with a guessed total.
+    let pb = spinner(quiet, "recommend: enumerating and sizing tooth sets");
+    let rec = recommend(&base, &settings, &|n| {
+        if pb.position() == 0 {
+            pb.set_message("recommend: analysing the lightest sets (dynamics, phasing, rating)");
+        }
+        pb.inc(n)
+    })?;
+    pb.set_message("recommend: writing the report");
     let words = a.e.words();
     let command = command_line();
     let meta = ReportMeta {

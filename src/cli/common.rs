@@ -273,10 +273,36 @@ pub fn speed_axis_value(train: &GearTrain, omega1: f64) -> f64 {
     speed_rpm(train, omega1).unwrap_or(omega1)
 }
 
-/// A progress bar on stderr for `total` simulations; hidden with `--quiet`
-/// or when stderr is not a terminal.
+/// Whether progress may be drawn: not with `--quiet`, and only when stderr
+/// is a terminal.
+fn show_progress(quiet: bool) -> bool {
+    !quiet && std::io::stderr().is_terminal()
+}
+
+/// Progress on stderr for work whose total is not known up front (the
+/// phasing check refines its speed grid until it converges; recommend's
+/// sizing loop re-checks a set until its rating holds): a spinner, the
+/// stage (`stage`, changed with `set_message`), the simulations done so far
+/// and the elapsed time; no bar, percentage or time left, which would be
+/// guesses. Hidden with `--quiet` or when stderr is not a terminal.
+pub fn spinner(quiet: bool, stage: &str) -> ProgressBar {
+    if !show_progress(quiet) {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new_spinner();
+    if let Ok(style) = ProgressStyle::with_template("{spinner} {msg}: {pos} simulations, {elapsed}")
+    {
+        pb.set_style(style);
+    }
+    pb.set_message(stage.to_string());
+    pb.enable_steady_tick(std::time::Duration::from_millis(200));
+    pb
+}
+
+/// A progress bar on stderr for exactly `total` simulations; hidden with
+/// `--quiet` or when stderr is not a terminal.
 pub fn progress_bar(total: u64, quiet: bool, what: &str) -> ProgressBar {
-    if quiet || !std::io::stderr().is_terminal() {
+    if !show_progress(quiet) {
         return ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
     }
     let pb = ProgressBar::new(total);

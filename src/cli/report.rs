@@ -1,6 +1,6 @@
 //! `gearopt report`: the design-review report of one design.
 
-use super::common::{NumericsArgs, progress_bar};
+use super::common::{NumericsArgs, spinner};
 use super::output::errln;
 use super::{design_or_builtin, input_error, write_file};
 use anyhow::Result;
@@ -77,10 +77,7 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     a.budget
         .check(&work, &format!("report of {}", design.name), threads)?;
     out_md(&a.out, &dir)?;
-    let pb = progress_bar(0, quiet, "report");
-    pb.set_length(gearopt::design::check::work_estimate(
-        &design, &train, &settings,
-    ));
+    let pb = spinner(quiet, "report: phasing check and figures");
     let (files, check) =
         design_review_with_check(&design, &train, &settings, &command_line(), &stem, &|n| {
             pb.inc(n)
