@@ -636,6 +636,18 @@ fn period_of(points: &[[f64; 6]], tol: f64, max_p: u32) -> Period {
     }
 }
 
+/// RK4 steps taken by [`simulate`] in this process (all threads).
+static RK4_STEPS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// RK4 steps (transient and window) taken by [`simulate`] in this process
+/// so far, over all threads: one relaxed atomic add per simulation. The
+/// difference across a run is the run's real step count when nothing else
+/// simulates meanwhile (how the command line reports the actual work
+/// against its estimate).
+pub fn rk4_steps_taken() -> u64 {
+    RK4_STEPS.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 /// Simulate `train` at `(omega1, phi2)` from state `y0` (tau = 0) and return
 /// the steady-state measures. `history`, when given, receives every step of
 /// the measurement window.
@@ -792,6 +804,7 @@ pub fn simulate(
         })?;
         poincare.push(r.y);
     }
+    RK4_STEPS.fetch_add(r.steps, std::sync::atomic::Ordering::Relaxed);
     let n = total as f64;
     let rms = states.rms(n);
     if !rms.iter().all(|v| v.is_finite()) {

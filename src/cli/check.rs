@@ -1,12 +1,14 @@
 //! `gearopt check`: does phasing matter for this design?
 
-use super::common::{NumericsArgs, progress_bar};
+use super::common::{NumericsArgs, spinner};
 use super::design_or_builtin;
-use super::output::{json, num, out, outln};
+use super::output::{errln, json, num, out, outln};
 use anyhow::Result;
+use gearopt::analysis::response::rk4_steps_taken;
 use gearopt::design::check::{CheckReport, check_design};
 use gearopt::model::build::{settings_from, train_from_design};
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Flags of `gearopt check`.
 #[derive(Debug, clap::Args)]
@@ -20,6 +22,10 @@ pub struct Args {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Print the estimate (simulations, RK4 steps, time, memory) and exit
+    /// without running.
+    #[arg(long)]
+    dry_run: bool,
     #[command(flatten)]
     budget: super::budget::BudgetArgs,
 }
@@ -31,14 +37,31 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     let settings = a.numerics.apply(settings_from(&design.numerics));
     let threads = super::budget::threads();
     let work = gearopt::design::check::check_work(&design, &train, &settings, threads)?;
+    if a.dry_run {
+        return super::budget::print_dry_run("check", &work, &a.budget, a.json);
+    }
     a.budget
         .check(&work, &format!("check of {}", design.name), threads)?;
-    let pb = progress_bar(0, quiet, "check");
-    pb.set_length(gearopt::design::check::work_estimate(
-        &design, &train, &settings,
-    ));
-    let r = check_design(&design, &train, &settings, &|n| pb.inc(n))?;
+    let pb = spinner(quiet, "check: speed grid, phasing search, checks");
+    let start = std::time::Instant::now();
+    let steps0 = rk4_steps_taken();
+    let sims = AtomicU64::new(0);
+    let r = check_design(&design, &train, &settings, &|n| {
+        sims.fetch_add(n, Ordering::Relaxed);
+        pb.inc(n)
+    })?;
     pb.finish_and_clear();
+    if !quiet {
+        errln!(
+            "gearopt: check of {}: {} simulations, {:.3e} RK4 steps in {:.1} s (estimated {} simulations, {:.3e} steps)",
+            r.design,
+            sims.load(Ordering::Relaxed),
+            (rk4_steps_taken() - steps0) as f64,
+            start.elapsed().as_secs_f64(),
+            work.simulations,
+            work.steps as f64
+        );
+    }
     if a.json {
         out!("{}", json(&r)?)?;
         return Ok(());

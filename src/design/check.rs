@@ -325,19 +325,69 @@ pub fn start_objective(
     BandObjective::uniform(band, n, adv.weights, adv.directions, *settings)
 }
 
-/// Rough number of simulations of [`check_design`] (for progress bars):
-/// the grid at the start count and two refinements, plus about 20
-/// evaluations on the final grid.
+/// Speed-grid refinement levels [`work_estimate`] assumes: one refinement
+/// that does not converge, then one that does (what designs/ev-reducer.toml
+/// and designs/paper-table2.toml do; the paper's dimensionless designs
+/// converge at the first level and need about half the simulations).
+pub const ESTIMATE_LEVELS: usize = 2;
+
+/// Objective evaluations [`work_estimate`] assumes per Brent run of the
+/// phasing search (3 to 5 measured on the shipped designs).
+pub const ESTIMATE_BRENT_EVALS: usize = 4;
+
+/// Central estimate of the simulations of [`check_design`] (for progress
+/// and budgets), following its steps: the phasing grid
+/// ([`search_settings`]) on the starting speed grid; [`ESTIMATE_LEVELS`]
+/// refinement levels (each: best and worst phasing on the grid with every
+/// interval halved, and the rest of the phasing grid there when it is not
+/// the last), none with a fixed `advisor.speeds`, none past
+/// `advisor.max_speeds`; [`ESTIMATE_BRENT_EVALS`] evaluations per Brent run
+/// (`refine` minima and the maximum); the tolerance, rounding and
+/// doubled-stiffness evaluations, the two on the grid twice as dense, and
+/// one per reachable spline phasing. Each evaluation is one simulation per
+/// speed and sweep direction. Exact but for the Brent count when the levels
+/// match; 0 when the design has no band.
 pub fn work_estimate(design: &Design, train: &GearTrain, settings: &SimSettings) -> u64 {
     let Ok(o) = start_objective(design, train, settings) else {
         return 0;
     };
-    let sims = o.simulations() as u64;
-    let g = design.advisor.grid_points as u64;
-    match design.advisor.speeds {
-        Some(_) => (g + 26) * sims,
-        None => g * sims * 7 + 20 * 4 * sims,
+    let s = search_settings(design, train);
+    let branches = (o.simulations() / o.speeds.len().max(1)) as u64;
+    let g = s.grid_points as u64;
+    let finer = |n: u64| if n >= 2 { 2 * n - 1 } else { n };
+    let mut n = o.speeds.len() as u64;
+    let mut evals_at = vec![(g, n)];
+    if design.advisor.speeds.is_none() && n >= 2 {
+        for level in 0..ESTIMATE_LEVELS {
+            let f = finer(n);
+            if f > design.advisor.max_speeds as u64 {
+                break;
+            }
+            evals_at.push((2, f));
+            if level + 1 < ESTIMATE_LEVELS {
+                evals_at.push((g.saturating_sub(2), f));
+                n = f;
+            }
+        }
     }
+    let runs = if s.refine > 0 { s.refine as u64 + 1 } else { 0 };
+    let doubled = if stiffness_of(design, train).1 == "auto" {
+        2
+    } else {
+        0
+    };
+    let reachable = design.spline_positions.map_or(0, |k| {
+        achievable_phasings(design.teeth[2], k, train.phasing().phasing_range).len() as u64
+    });
+    evals_at.push((
+        runs * ESTIMATE_BRENT_EVALS as u64 + 3 + doubled + reachable,
+        n,
+    ));
+    evals_at.push((2, finer(n)));
+    evals_at
+        .iter()
+        .map(|&(evals, speeds)| evals * speeds * branches)
+        .sum()
 }
 
 /// Estimated work of [`check_design`] before it runs: [`work_estimate`]
