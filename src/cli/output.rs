@@ -384,6 +384,18 @@ pub fn json<T: serde::Serialize>(value: &T) -> Result<String> {
     Ok(serde_json::to_string_pretty(value)? + "\n")
 }
 
+/// [`json`] written to `w` as it is serialised (the same bytes, never held
+/// whole in memory).
+pub fn json_to<T: serde::Serialize>(w: &mut dyn Write, value: &T) -> std::io::Result<()> {
+    serde_json::to_writer_pretty(&mut *w, value)?;
+    w.write_all(b"\n")
+}
+
+/// Print `value` as [`json`] on standard output, streamed.
+pub fn print_json<T: serde::Serialize>(value: &T) -> Result<()> {
+    write_output_with(Path::new("-"), |w| Ok(json_to(w, value)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -394,6 +406,14 @@ mod tests {
         assert_eq!(num(123.456789), "123.457");
         assert_eq!(num(1.0), "1");
         assert_eq!(num(2.5e8), "2.50000e8");
+    }
+
+    #[test]
+    fn streamed_json_is_the_pretty_text() {
+        let v = serde_json::json!({"a": [1.5, {"b": null}], "c": "x"});
+        let mut bytes = Vec::new();
+        json_to(&mut bytes, &v).unwrap();
+        assert_eq!(String::from_utf8(bytes).unwrap(), json(&v).unwrap());
     }
 
     #[test]

@@ -3,14 +3,13 @@
 
 use super::budget::{BudgetArgs, print_dry_run, threads};
 use super::common::{NumericsArgs, SetArgs, SpeedRangeArgs, parse_range, progress_bar, speed_rpm};
-use super::output::{json, num, out, outln};
-use super::{design_or_builtin, input_error, write_file};
+use super::output::{num, outln, print_json, write_output_with};
+use super::{design_or_builtin, input_error};
 use anyhow::Result;
 use gearopt::analysis::sweep::{Decline, Direction, Sweep, SweepPoint, decline, sweep};
 use gearopt::model::GearTrain;
 use gearopt::model::build::{settings_from, train_from_design};
 use serde::Serialize;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Continuation direction flag.
@@ -84,10 +83,13 @@ pub struct DeclineArgs {
     budget: BudgetArgs,
 }
 
-/// Approximate bytes per sweep point: the point held, its CSV line, its
+/// Approximate bytes per sweep point: the point held (the CSV, the table
+/// and the JSON are streamed: only written, not held), its CSV line, its
 /// table line and (with `--json`) its JSON object.
 const POINT_BYTES: u64 = std::mem::size_of::<SweepPoint>() as u64;
 const CSV_POINT_BYTES: u64 = 400;
+/// The reference of a point in the JSON list (`--json`).
+const POINT_OUT_BYTES: u64 = std::mem::size_of::<PointOut>() as u64;
 const TABLE_POINT_BYTES: u64 = 140;
 const JSON_POINT_BYTES: u64 = 1500;
 
@@ -112,7 +114,10 @@ fn sweep_estimate(
         lines,
         settings,
         threads(),
-        (POINT_BYTES + CSV_POINT_BYTES + text, CSV_POINT_BYTES + text),
+        (
+            POINT_BYTES + if json { POINT_OUT_BYTES } else { 0 },
+            CSV_POINT_BYTES + text,
+        ),
     )?)
 }
 
@@ -137,15 +142,20 @@ fn rpm_cell(train: &GearTrain, omega1: f64) -> String {
         .unwrap_or_default()
 }
 
-fn sweep_csv(train: &GearTrain, points: &[SweepPoint]) -> String {
-    let mut s = String::from(
-        "omega1,speed_rpm,phi2,direction,rms_q1,rms_q2,rms_q3,rms_dq1,rms_dq2,rms_dq3,period,\
-         separation1,separation2,backside1,backside2,transient_periods,converged\n",
-    );
+/// Write the sweep CSV (one row per point) to `w`.
+fn sweep_csv(
+    w: &mut dyn std::io::Write,
+    train: &GearTrain,
+    points: &[SweepPoint],
+) -> std::io::Result<()> {
+    w.write_all(
+        b"omega1,speed_rpm,phi2,direction,rms_q1,rms_q2,rms_q3,rms_dq1,rms_dq2,rms_dq3,period,\
+          separation1,separation2,backside1,backside2,transient_periods,converged\n",
+    )?;
     for p in points {
         let r = p.rms.to_array();
-        let _ = writeln!(
-            s,
+        writeln!(
+            w,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             p.omega1,
             rpm_cell(train, p.omega1),
@@ -164,9 +174,9 @@ fn sweep_csv(train: &GearTrain, points: &[SweepPoint]) -> String {
             p.backside_fraction[1],
             p.transient_periods,
             p.converged
-        );
+        )?;
     }
-    s
+    Ok(())
 }
 
 /// A sweep point as printed: the point and its input speed.
@@ -231,7 +241,9 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         &|n| pb.inc(n),
     )?;
     pb.finish_and_clear();
-    write_file(&a.out.join("sweep.csv"), &sweep_csv(&train, &points))?;
+    write_output_with(&a.out.join("sweep.csv"), |w| {
+        Ok(sweep_csv(w, &train, &points))
+    })?;
     super::plots::sweep_plots(&a.out, &design.name, &train, &omegas, &phis, &points)?;
     if a.json {
         #[derive(Serialize)]
@@ -246,14 +258,10 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
                 speed_rpm: speed_rpm(&train, p.omega1),
             })
             .collect();
-        out!(
-            "{}",
-            json(&Out {
-                design: &design.name,
-                points
-            })?
-        )?;
-        return Ok(());
+        return print_json(&Out {
+            design: &design.name,
+            points,
+        });
     }
     let physical = train.physical.is_some();
     outln!(
@@ -375,8 +383,13 @@ fn print_hysteresis(train: &GearTrain, phis: &[f64], points: &[SweepPoint]) -> R
     Ok(())
 }
 
-fn decline_csv(train: &GearTrain, rows: &[Decline]) -> String {
-    let mut s = String::from("omega1,speed_rpm");
+/// Write the decline CSV (one row per speed) to `w`.
+fn decline_csv(
+    w: &mut dyn std::io::Write,
+    train: &GearTrain,
+    rows: &[Decline],
+) -> std::io::Result<()> {
+    w.write_all(b"omega1,speed_rpm")?;
     for d in ["q1", "q2", "q3", "dq1", "dq2", "dq3"] {
         for f in [
             "max",
@@ -387,15 +400,15 @@ fn decline_csv(train: &GearTrain, rows: &[Decline]) -> String {
             "decline_pct",
             "gain_vs_zero_pct",
         ] {
-            let _ = write!(s, ",{d}_{f}");
+            write!(w, ",{d}_{f}")?;
         }
     }
-    s.push('\n');
+    w.write_all(b"\n")?;
     for r in rows {
-        let _ = write!(s, "{},{}", r.omega1, rpm_cell(train, r.omega1));
+        write!(w, "{},{}", r.omega1, rpm_cell(train, r.omega1))?;
         for m in [&r.q1, &r.q2, &r.q3, &r.dq1, &r.dq2, &r.dq3] {
-            let _ = write!(
-                s,
+            write!(
+                w,
                 ",{},{},{},{},{},{},{}",
                 m.max,
                 m.worst_phi2,
@@ -404,11 +417,11 @@ fn decline_csv(train: &GearTrain, rows: &[Decline]) -> String {
                 m.at_zero,
                 m.decline_pct,
                 m.gain_vs_zero_pct
-            );
+            )?;
         }
-        s.push('\n');
+        w.write_all(b"\n")?;
     }
-    s
+    Ok(())
 }
 
 /// Run `gearopt decline`.
@@ -435,7 +448,9 @@ pub fn run_decline(a: DeclineArgs, quiet: bool) -> Result<()> {
         pb.inc(k)
     })?;
     pb.finish_and_clear();
-    write_file(&a.out.join("decline.csv"), &decline_csv(&train, &rows))?;
+    write_output_with(&a.out.join("decline.csv"), |w| {
+        Ok(decline_csv(w, &train, &rows))
+    })?;
     super::plots::decline_plot(&a.out, &design.name, &train, &rows)?;
     if a.json {
         #[derive(Serialize)]
@@ -463,8 +478,7 @@ pub fn run_decline(a: DeclineArgs, quiet: bool) -> Result<()> {
                 })
                 .collect(),
         };
-        out!("{}", json(&out)?)?;
-        return Ok(());
+        return print_json(&out);
     }
     outln!(
         "Phasing benefit for {} over phi2 in [0, {}) ({} values; files in {})",
