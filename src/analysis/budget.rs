@@ -320,6 +320,118 @@ pub fn sweep_work(
     })
 }
 
+/// Planned work of [`super::lyapunov::gear_lyapunov`] over `measure_tp`
+/// (renormalisation run after the transient, in `Tp`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LyapunovWork {
+    /// Renormalisations: `measure_tp` in whole system periods, at least 2
+    /// (one entry of the convergence history each).
+    pub renormalisations: u64,
+    /// RK4 steps: the reference and the perturbed trajectory over the
+    /// renormalisations (`2 K T_sys N_p`).
+    pub steps: u64,
+    /// Peak bytes of its excitation table ([`table_bytes`]).
+    pub table_bytes: u64,
+}
+
+impl LyapunovWork {
+    /// The work of `gear_lyapunov` at `omega1` with `steps_per_period`
+    /// steps per `Tp` (no transient of its own), for `measure_tp` Tp.
+    pub fn of(
+        train: &GearTrain,
+        omega1: f64,
+        steps_per_period: u32,
+        measure_tp: u64,
+    ) -> Result<LyapunovWork> {
+        let fixed = SimSettings {
+            steps_per_period: super::response::StepsPerPeriod::Fixed(steps_per_period),
+            ..SimSettings::default()
+        };
+        let plan = Plan::new(train, omega1, &fixed)?;
+        let sys_tp = plan.sys_tp as u64;
+        let renormalisations = measure_tp.div_ceil(sys_tp).max(2);
+        Ok(LyapunovWork {
+            renormalisations,
+            steps: renormalisations
+                .saturating_mul(sys_tp)
+                .saturating_mul(plan.n_p as u64)
+                .saturating_mul(2),
+            table_bytes: table_bytes(train, &plan),
+        })
+    }
+}
+
+/// Bytes per Poincare point of a bifurcation diagram: the two values
+/// held until the end (`held`, bytes) and what the outputs take per point
+/// (`output`, bytes: the CSV row, and the JSON when printed).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointBytes {
+    /// Held in memory per point, bytes.
+    pub held: u64,
+    /// Written per point, bytes.
+    pub output: u64,
+}
+
+/// Work of [`super::bifurcation::bifurcation`] over `values` of `param` on
+/// `threads` threads: per value one simulation with a window of
+/// `s.points` system periods (and, with `s.lyapunov_periods`, the exponent's
+/// run after it); memory the largest tables and Poincare buffers of
+/// `threads` values in flight plus `bytes.held` per Poincare point kept;
+/// output `bytes.output` per point. An invalid value or speed is the error
+/// the run would give.
+pub fn bifurcation_work(
+    train: &GearTrain,
+    param: super::bifurcation::Param,
+    values: &[f64],
+    s: &super::bifurcation::BifurcationSettings,
+    threads: usize,
+    bytes: PointBytes,
+) -> Result<Work> {
+    use super::bifurcation::Param;
+    let sys_tp = train.phasing().system_period_mesh_cycles;
+    let sim = SimSettings {
+        measure_periods: s.points.saturating_mul(sys_tp),
+        ..s.sim
+    };
+    let base = Planner::new(train);
+    let (mut steps, mut in_flight) = (0u64, 0u64);
+    for &v in values {
+        let (t, w, _) = param.apply(train, s.omega1, s.phi2, v)?;
+        // Only the damping changes the modal facts (the step rule, sigma).
+        let own;
+        let planner = if param == Param::Zeta {
+            own = Planner::new(&t);
+            &own
+        } else {
+            &base
+        };
+        let one = planner.simulation(w, &sim)?;
+        steps = steps.saturating_add(one.steps);
+        // The simulation's Poincare states (6 values per system period).
+        let poincare = (one.measure_tp / sys_tp as u64 + 1).saturating_mul(48);
+        let mut peak = one.table_bytes.saturating_add(poincare);
+        if let Some(n) = s.lyapunov_periods {
+            let l = LyapunovWork::of(&t, w, one.steps_per_period, n)?;
+            steps = steps.saturating_add(l.steps);
+            peak = peak.max(
+                l.table_bytes
+                    .saturating_add(l.renormalisations.saturating_mul(16)),
+            );
+        }
+        in_flight = in_flight.max(peak);
+    }
+    let points = (values.len() as u64).saturating_mul(s.points as u64);
+    Ok(Work {
+        simulations: values.len() as u64,
+        steps,
+        memory_bytes: in_flight
+            .saturating_mul(threads.max(1) as u64)
+            .saturating_add(points.saturating_mul(bytes.held)),
+        output_bytes: points.saturating_mul(bytes.output),
+        sets: 0,
+    })
+}
+
 /// The error of an automatic step count above [`MAX_STEPS_PER_PERIOD`]:
 /// names `numerics.steps_per_period`, the speed and, for a physical
 /// design, the inputs that set the highest natural frequency.
@@ -409,5 +521,60 @@ mod tests {
         let w = Planner::new(&t).simulation(0.9, &a).unwrap();
         let r = simulate(&t, 0.9, 0.1, &a, &[0.0; 6], None).unwrap();
         assert_eq!(w.transient_tp, r.transient.target_periods);
+    }
+
+    #[test]
+    fn lyapunov_estimate_matches_its_run() {
+        // 40/21: a 40-Tp system period; 50 Tp are 2 renormalisations.
+        let t = GearTrain::paper(40, 21, 0.08);
+        assert_eq!(t.phasing().system_period_mesh_cycles, 40);
+        let w = LyapunovWork::of(&t, 0.9, 64, 50).unwrap();
+        let l =
+            crate::analysis::lyapunov::gear_lyapunov(&t, 0.9, 0.0, 64, &[0.0; 6], 0, 50).unwrap();
+        assert_eq!(w.renormalisations, l.history.len() as u64);
+        assert_eq!(w.steps, 2 * 2 * 40 * 64);
+        // 40/20: a 2-Tp system period; 51 Tp are 26; at least 2.
+        let t = GearTrain::paper(40, 20, 0.08);
+        assert_eq!(
+            LyapunovWork::of(&t, 0.9, 64, 51).unwrap().renormalisations,
+            26
+        );
+        assert_eq!(
+            LyapunovWork::of(&t, 0.9, 64, 1).unwrap().renormalisations,
+            2
+        );
+    }
+
+    #[test]
+    fn bifurcation_estimate_counts_every_value() {
+        use crate::analysis::bifurcation::{BifurcationSettings, Param, bifurcation};
+        let t = GearTrain::paper(40, 20, 0.08);
+        let s = BifurcationSettings {
+            sim: SimSettings {
+                transient: Transient::Fixed(20),
+                ..SimSettings::default()
+            },
+            points: 7,
+            omega1: 0.9,
+            phi2: 0.0,
+            lyapunov_periods: Some(10),
+        };
+        let values = [0.0, 0.1, 0.2];
+        let bytes = PointBytes {
+            held: 16,
+            output: 100,
+        };
+        let w = bifurcation_work(&t, Param::Phi2, &values, &s, 2, bytes).unwrap();
+        let pts = bifurcation(&t, Param::Phi2, &values, &s, &[0.0; 6], &|_| {}).unwrap();
+        // Transient 20 Tp, window 7 system periods of 2 Tp, then the
+        // exponent: 5 renormalisations of 2 Tp for both trajectories.
+        assert!(pts.iter().all(|p| p.transient_periods == 20));
+        assert_eq!(w.steps, 3 * ((20 + 14) * 200 + 2 * 5 * 2 * 200));
+        assert_eq!(w.simulations, 3);
+        assert_eq!(w.output_bytes, 3 * 7 * 100);
+        let held: u64 = pts.iter().map(|p| p.poincare_q1.len() as u64).sum();
+        assert_eq!(held, 3 * 7);
+        // The damping parameter is planned with each value's own train.
+        assert!(bifurcation_work(&t, Param::Zeta, &[0.05, 20.0], &s, 1, bytes).is_err());
     }
 }

@@ -1,21 +1,22 @@
 //! `gearopt bifurcation`, `gearopt portrait` and `gearopt lyapunov`.
 
+use super::budget::{BudgetArgs, print_dry_run, threads};
 use super::common::{
     NumericsArgs, SetArgs, SpeedArgs, csv_flag, mid_band_omega1, parse_range, progress_bar,
     rpm_range, speed_axis_label, speed_axis_value, speed_rpm,
 };
-use super::output::{csv, json, num, out, outln};
+use super::output::{csv_row, num, outln, print_json, write_output_with};
 use super::sweep::out_dir;
-use super::{design_or_builtin, input_error, write_file};
+use super::{design_or_builtin, input_error};
 use anyhow::Result;
 use clap::ValueEnum as _;
 use gearopt::analysis::bifurcation::{BifurcationPoint, BifurcationSettings, Param, bifurcation};
+use gearopt::analysis::budget::{LyapunovWork, Planner, PointBytes, Work, bifurcation_work};
 use gearopt::analysis::lyapunov::gear_lyapunov;
-use gearopt::analysis::response::History;
+use gearopt::analysis::response::{History, HistorySink};
 use gearopt::analysis::simulate;
 use gearopt::model::GearTrain;
 use gearopt::model::build::{settings_from, train_from_design};
-use std::fmt::Write as _;
 use std::path::PathBuf;
 
 /// Parameter flag of `gearopt bifurcation`.
@@ -73,6 +74,12 @@ pub struct BifurcationArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Print the estimate (simulations, RK4 steps, time, memory, output)
+    /// and exit without running.
+    #[arg(long)]
+    dry_run: bool,
+    #[command(flatten)]
+    budget: BudgetArgs,
 }
 
 /// Flags of `gearopt portrait`.
@@ -95,6 +102,12 @@ pub struct PortraitArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Print the estimate (simulations, RK4 steps, time, memory, output)
+    /// and exit without running.
+    #[arg(long)]
+    dry_run: bool,
+    #[command(flatten)]
+    budget: BudgetArgs,
 }
 
 /// Flags of `gearopt lyapunov`.
@@ -121,6 +134,12 @@ pub struct LyapunovArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Print the estimate (simulations, RK4 steps, time, memory, output)
+    /// and exit without running.
+    #[arg(long)]
+    dry_run: bool,
+    #[command(flatten)]
+    budget: BudgetArgs,
 }
 
 /// A run length in Tp, an integer in [1, 10^7] (clap's u64 parser would not
@@ -162,10 +181,22 @@ fn param_label(p: ParamArg, train: &GearTrain) -> String {
     }
 }
 
-fn bifurcation_csv(train: &GearTrain, points: &[BifurcationPoint]) -> String {
-    let mut s = String::from(
-        "value,omega1,speed_rpm,phi2,period,k,poincare_q1,poincare_q2,lle,lle_second_half\n",
-    );
+/// Approximate bytes per Poincare point of a bifurcation: held (two
+/// values; the CSV and JSON are streamed), its CSV row and (with `--json`)
+/// its two JSON numbers.
+const BIFURCATION_HELD_BYTES: u64 = 16;
+const BIFURCATION_CSV_BYTES: u64 = 120;
+const BIFURCATION_JSON_BYTES: u64 = 80;
+
+/// Write the bifurcation CSV (one row per Poincare point) to `w`.
+fn bifurcation_csv(
+    w: &mut dyn std::io::Write,
+    train: &GearTrain,
+    points: &[BifurcationPoint],
+) -> std::io::Result<()> {
+    w.write_all(
+        b"value,omega1,speed_rpm,phi2,period,k,poincare_q1,poincare_q2,lle,lle_second_half\n",
+    )?;
     for p in points {
         let l = p.lle.map(|v| v.to_string()).unwrap_or_default();
         let h = p.lle_second_half.map(|v| v.to_string()).unwrap_or_default();
@@ -173,14 +204,14 @@ fn bifurcation_csv(train: &GearTrain, points: &[BifurcationPoint]) -> String {
             .map(|v| v.to_string())
             .unwrap_or_default();
         for (k, (a, b)) in p.poincare_q1.iter().zip(&p.poincare_q2).enumerate() {
-            let _ = writeln!(
-                s,
+            writeln!(
+                w,
                 "{},{},{rpm},{},{},{k},{a},{b},{l},{h}",
                 p.value, p.omega1, p.phi2, p.period
-            );
+            )?;
         }
     }
-    s
+    Ok(())
 }
 
 /// Run `gearopt bifurcation`.
@@ -211,6 +242,36 @@ pub fn run_bifurcation(a: BifurcationArgs, quiet: bool) -> Result<()> {
         phi2: a.phi2.unwrap_or(design.phi2),
         lyapunov_periods: a.lyapunov.then_some(a.lyapunov_periods),
     };
+    let per_point = BIFURCATION_CSV_BYTES + if a.json { BIFURCATION_JSON_BYTES } else { 0 };
+    let work = bifurcation_work(
+        &train,
+        param(a.param),
+        &values,
+        &s,
+        threads(),
+        PointBytes {
+            held: BIFURCATION_HELD_BYTES,
+            output: per_point,
+        },
+    )?;
+    if a.dry_run {
+        return print_dry_run("bifurcation", &work, &a.budget, a.json);
+    }
+    a.budget.check(
+        &work,
+        &format!(
+            "bifurcation over --range {} ({} values) x --points {}{}",
+            a.range,
+            values.len(),
+            a.points,
+            if a.lyapunov {
+                format!(" with --lyapunov --lyapunov-periods {}", a.lyapunov_periods)
+            } else {
+                String::new()
+            }
+        ),
+        threads(),
+    )?;
     out_dir(&a.out)?;
     let pb = progress_bar(values.len() as u64, quiet, "bifurcation");
     let mut points = bifurcation(
@@ -227,10 +288,9 @@ pub fn run_bifurcation(a: BifurcationArgs, quiet: bool) -> Result<()> {
             p.value = speed_rpm(&train, p.omega1).unwrap_or(p.value);
         }
     }
-    write_file(
-        &a.out.join("bifurcation.csv"),
-        &bifurcation_csv(&train, &points),
-    )?;
+    write_output_with(&a.out.join("bifurcation.csv"), |w| {
+        Ok(bifurcation_csv(w, &train, &points))
+    })?;
     let label = param_name(a.param);
     let x = |p: &BifurcationPoint| {
         if speed_param {
@@ -266,15 +326,11 @@ pub fn run_bifurcation(a: BifurcationArgs, quiet: bool) -> Result<()> {
                 speed_rpm: speed_rpm(&train, p.omega1),
             })
             .collect();
-        out!(
-            "{}",
-            json(&Out {
-                design: &design.name,
-                param: &label,
-                points
-            })?
-        )?;
-        return Ok(());
+        return print_json(&Out {
+            design: &design.name,
+            param: &label,
+            points,
+        });
     }
     outln!(
         "Bifurcation of {} over {label} (files in {})",
@@ -309,6 +365,40 @@ pub fn run_bifurcation(a: BifurcationArgs, quiet: bool) -> Result<()> {
     Ok(())
 }
 
+/// Approximate bytes of one history CSV row (nine numbers at full precision).
+const CSV_ROW_BYTES: u64 = 180;
+
+/// Most orbit points drawn per phase portrait: longer windows are drawn
+/// from every k-th step (the CSV keeps every step).
+const PORTRAIT_PLOT_ROWS: u64 = 100_000;
+
+/// Approximate SVG bytes per drawn orbit point.
+const SVG_POINT_BYTES: u64 = 12;
+
+/// Streams history rows to the CSV and keeps every `stride`-th row for the
+/// plot; the first write error is kept.
+struct PortraitRows<'a> {
+    w: &'a mut dyn std::io::Write,
+    err: Option<std::io::Error>,
+    stride: u64,
+    seen: u64,
+    kept: History,
+}
+
+impl HistorySink for PortraitRows<'_> {
+    fn row(&mut self, row: &[f64; 9]) {
+        if self.err.is_none()
+            && let Err(e) = csv_row(self.w, row)
+        {
+            self.err = Some(e);
+        }
+        if self.seen.is_multiple_of(self.stride) {
+            self.kept.rows.push(*row);
+        }
+        self.seen += 1;
+    }
+}
+
 /// Run `gearopt portrait`.
 pub fn run_portrait(a: PortraitArgs) -> Result<()> {
     let design = design_or_builtin(a.design.as_deref(), &a.set)?;
@@ -316,20 +406,61 @@ pub fn run_portrait(a: PortraitArgs) -> Result<()> {
     let settings = a.numerics.apply(settings_from(&design.numerics));
     let omega1 = a.speed.omega1_or_mid_band(&design, &train)?;
     let phi2 = a.phi2.unwrap_or(design.phi2);
+    let sim = Planner::new(&train).simulation(omega1, &settings)?;
+    let rows = sim.measure_tp.saturating_mul(sim.steps_per_period as u64);
+    let stride = rows.div_ceil(PORTRAIT_PLOT_ROWS).max(1);
+    let drawn = rows.div_ceil(stride);
+    let work = Work {
+        simulations: 1,
+        steps: sim.steps,
+        // The table, and the orbit points kept for the two plots.
+        memory_bytes: sim
+            .table_bytes
+            .saturating_add(drawn.saturating_mul(2 * std::mem::size_of::<[f64; 9]>() as u64)),
+        output_bytes: rows
+            .saturating_mul(CSV_ROW_BYTES)
+            .saturating_add(drawn.saturating_mul(2 * SVG_POINT_BYTES)),
+        sets: 0,
+    };
+    if a.dry_run {
+        return print_dry_run("portrait", &work, &a.budget, a.json);
+    }
+    a.budget.check(
+        &work,
+        &format!(
+            "portrait at Omega1 = {} ({} steps/Tp, transient {} Tp, window {} Tp, {rows} CSV rows)",
+            num(omega1),
+            sim.steps_per_period,
+            sim.transient_tp,
+            sim.measure_tp
+        ),
+        1,
+    )?;
     out_dir(&a.out)?;
-    let mut hist = History::default();
-    let r = simulate(
-        &train,
-        omega1,
-        phi2,
-        &settings,
-        &design.initial_state,
-        Some(&mut hist),
-    )?;
-    write_file(
-        &a.out.join("portrait.csv"),
-        &csv(&History::COLUMNS, hist.rows.iter().copied()),
-    )?;
+    // The window's rows go to the CSV as they are computed.
+    let mut result = None;
+    write_output_with(&a.out.join("portrait.csv"), |w| {
+        let header = format!("{}\n", History::COLUMNS.join(","));
+        let err = w.write_all(header.as_bytes()).err();
+        let mut sink = PortraitRows {
+            w,
+            err,
+            stride,
+            seen: 0,
+            kept: History::default(),
+        };
+        let r = simulate(
+            &train,
+            omega1,
+            phi2,
+            &settings,
+            &design.initial_state,
+            Some(&mut sink),
+        )?;
+        result = Some((r, sink.kept));
+        Ok(sink.err.map_or(Ok(()), Err))
+    })?;
+    let (r, hist) = result.expect("simulated");
     let rpm = speed_rpm(&train, r.omega1);
     super::plots::portrait_plot(&a.out, &design.name, &r, rpm, &hist)?;
     if a.json {
@@ -350,8 +481,7 @@ pub fn run_portrait(a: PortraitArgs) -> Result<()> {
             period: r.period.to_string(),
             poincare: &r.poincare,
         };
-        out!("{}", json(&out)?)?;
-        return Ok(());
+        return print_json(&out);
     }
     outln!(
         "Phase portrait of {} at Omega1 = {}{}, phi2 = {}: period {} ({} Poincare points; files in {})",
@@ -366,6 +496,9 @@ pub fn run_portrait(a: PortraitArgs) -> Result<()> {
     Ok(())
 }
 
+/// Approximate bytes of one row of the Lyapunov convergence CSV.
+const LYAPUNOV_CSV_ROW_BYTES: u64 = 48;
+
 /// Run `gearopt lyapunov`.
 pub fn run_lyapunov(a: LyapunovArgs) -> Result<()> {
     let design = design_or_builtin(a.design.as_deref(), &a.set)?;
@@ -375,6 +508,39 @@ pub fn run_lyapunov(a: LyapunovArgs) -> Result<()> {
     let phi2 = a.phi2.unwrap_or(design.phi2);
     let rpm = speed_rpm(&train, omega1);
     let csv_only = csv_flag(a.csv.as_deref(), a.json)?;
+    let sim = Planner::new(&train).simulation(omega1, &settings)?;
+    let lw = LyapunovWork::of(&train, omega1, sim.steps_per_period, a.periods)?;
+    let history_bytes = lw.renormalisations.saturating_mul(16);
+    let work = Work {
+        simulations: 1,
+        steps: sim.steps.saturating_add(lw.steps),
+        memory_bytes: sim
+            .table_bytes
+            .max(lw.table_bytes.saturating_add(history_bytes)),
+        output_bytes: if a.csv.is_some() {
+            lw.renormalisations.saturating_mul(LYAPUNOV_CSV_ROW_BYTES)
+        } else {
+            0
+        },
+        sets: 0,
+    };
+    if a.dry_run {
+        return print_dry_run("lyapunov", &work, &a.budget, a.json);
+    }
+    a.budget.check(
+        &work,
+        &format!(
+            "lyapunov at Omega1 = {} ({} steps/Tp, transient {} Tp, window {} Tp, then --periods {} \
+             for two trajectories, {} renormalisations)",
+            num(omega1),
+            sim.steps_per_period,
+            sim.transient_tp,
+            sim.measure_tp,
+            a.periods,
+            lw.renormalisations
+        ),
+        1,
+    )?;
     // The simulation fixes the step and the transient; the exponent then runs on.
     let r = simulate(&train, omega1, phi2, &settings, &design.initial_state, None)?;
     let l = gear_lyapunov(
@@ -387,10 +553,12 @@ pub fn run_lyapunov(a: LyapunovArgs) -> Result<()> {
         a.periods,
     )?;
     if let Some(path) = &a.csv {
-        write_file(
-            path,
-            &csv(&["tau", "lle"], l.history.iter().map(|&(t, v)| [t, v])),
-        )?;
+        write_output_with(path, |w| {
+            Ok((|| {
+                w.write_all(b"tau,lle\n")?;
+                l.history.iter().try_for_each(|&(t, v)| csv_row(w, &[t, v]))
+            })())
+        })?;
     }
     if csv_only {
         return Ok(());
@@ -421,8 +589,7 @@ pub fn run_lyapunov(a: LyapunovArgs) -> Result<()> {
             steps_per_period: r.steps_per_period,
             period: r.period.to_string(),
         };
-        out!("{}", json(&out)?)?;
-        return Ok(());
+        return print_json(&out);
     }
     let verdict = if l.lle > 1e-3 {
         "chaotic"
