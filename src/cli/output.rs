@@ -177,8 +177,16 @@ fn probe(dir: &Path) -> std::result::Result<(), String> {
 
 /// Create the output folder `dir` given with `flag` (with its parents) and
 /// check that it takes new files, before any work. A usage error (exit 2)
-/// naming the flag and the folder otherwise.
+/// naming the flag and the folder otherwise; `-` (standard output) is a
+/// usage error saying that a folder is expected.
 pub fn check_dir(flag: &str, dir: &Path) -> Result<()> {
+    if is_stdout(dir) {
+        return Err(input_error(format!(
+            "{flag} {}: a folder is expected (the command writes several files into it), \
+             not standard output; give a folder path, e.g. {flag} ./out",
+            dir.display()
+        )));
+    }
     check_dir_of(flag, dir, dir)
 }
 

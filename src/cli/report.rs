@@ -48,6 +48,13 @@ pub fn out_md(out: &Path, dir: &Path) -> Result<()> {
 
 /// Split `out` (a `.md` path) into its folder and file stem.
 pub fn split_md(out: &Path) -> Result<(PathBuf, String)> {
+    if super::output::is_stdout(out) {
+        return Err(input_error(format!(
+            "--out {}: a Markdown file path ending in .md is expected (its figures are written \
+             into the same folder), not standard output",
+            out.display()
+        )));
+    }
     if out.extension().and_then(|e| e.to_str()) != Some("md") {
         return Err(input_error(format!(
             "--out {}: expected a Markdown file name ending in .md",
