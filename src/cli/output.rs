@@ -177,8 +177,16 @@ fn probe(dir: &Path) -> std::result::Result<(), String> {
 
 /// Create the output folder `dir` given with `flag` (with its parents) and
 /// check that it takes new files, before any work. A usage error (exit 2)
-/// naming the flag and the folder otherwise.
+/// naming the flag and the folder otherwise; `-` (standard output) is a
+/// usage error saying that a folder is expected.
 pub fn check_dir(flag: &str, dir: &Path) -> Result<()> {
+    if is_stdout(dir) {
+        return Err(input_error(format!(
+            "{flag} {}: a folder is expected (the command writes several files into it), \
+             not standard output; give a folder path, e.g. {flag} ./out",
+            dir.display()
+        )));
+    }
     check_dir_of(flag, dir, dir)
 }
 
@@ -384,6 +392,18 @@ pub fn json<T: serde::Serialize>(value: &T) -> Result<String> {
     Ok(serde_json::to_string_pretty(value)? + "\n")
 }
 
+/// [`json`] written to `w` as it is serialised (the same bytes, never held
+/// whole in memory).
+pub fn json_to<T: serde::Serialize>(w: &mut dyn Write, value: &T) -> std::io::Result<()> {
+    serde_json::to_writer_pretty(&mut *w, value)?;
+    w.write_all(b"\n")
+}
+
+/// Print `value` as [`json`] on standard output, streamed.
+pub fn print_json<T: serde::Serialize>(value: &T) -> Result<()> {
+    write_output_with(Path::new("-"), |w| Ok(json_to(w, value)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -394,6 +414,14 @@ mod tests {
         assert_eq!(num(123.456789), "123.457");
         assert_eq!(num(1.0), "1");
         assert_eq!(num(2.5e8), "2.50000e8");
+    }
+
+    #[test]
+    fn streamed_json_is_the_pretty_text() {
+        let v = serde_json::json!({"a": [1.5, {"b": null}], "c": "x"});
+        let mut bytes = Vec::new();
+        json_to(&mut bytes, &v).unwrap();
+        assert_eq!(String::from_utf8(bytes).unwrap(), json(&v).unwrap());
     }
 
     #[test]
