@@ -4,6 +4,7 @@
 
 pub mod bifurcation;
 pub mod budget;
+pub mod lanes;
 pub mod lyapunov;
 pub mod response;
 pub mod sweep;

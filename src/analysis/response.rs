@@ -439,9 +439,9 @@ fn step(
     }
 }
 
-const DIVERGENCE_LIMIT: f64 = 1e8;
+pub(crate) const DIVERGENCE_LIMIT: f64 = 1e8;
 
-fn check_finite(y: &[f64; 6], tau: f64, step: u64) -> Result<()> {
+pub(crate) fn check_finite(y: &[f64; 6], tau: f64, step: u64) -> Result<()> {
     if y.iter()
         .all(|v| v.is_finite() && v.abs() < DIVERGENCE_LIMIT)
     {
@@ -506,12 +506,12 @@ impl Runner<'_> {
 /// Running sums of a window, shifted by its first value `c` so the standard
 /// deviation has no cancellation; the RMS follows exactly as
 /// `mean(x^2) = c^2 + 2 c mean(x - c) + mean((x - c)^2)`.
-struct Moments<const N: usize> {
-    shift: [f64; N],
-    sum: [f64; N],
-    sum_sq: [f64; N],
-    lo: [f64; N],
-    hi: [f64; N],
+pub(crate) struct Moments<const N: usize> {
+    pub(crate) shift: [f64; N],
+    pub(crate) sum: [f64; N],
+    pub(crate) sum_sq: [f64; N],
+    pub(crate) lo: [f64; N],
+    pub(crate) hi: [f64; N],
 }
 
 impl<const N: usize> Moments<N> {
@@ -571,7 +571,7 @@ fn rel_dist(a: &[f64; 6], b: &[f64; 6]) -> f64 {
 }
 
 /// Comparisons per block in the convergence test of the Poincare points.
-const BLOCK: usize = 4;
+pub(crate) const BLOCK: usize = 4;
 
 /// Relative Poincare distances below this count as converged to rounding
 /// (accumulated round-off of thousands of steps sits around 1e-13..1e-12).
@@ -592,7 +592,12 @@ const ROUNDING_FLOOR: f64 = 1e-12;
 /// periods earlier (the same bound holds phase by phase), so the test can
 /// decide after about one system period plus `2 BLOCK` mesh periods
 /// instead of `2 BLOCK + p` system periods.
-fn residual(points: &[[f64; 6]], max_p: usize, rho_per_sys: f64, stride: usize) -> (f64, usize) {
+pub(crate) fn residual(
+    points: &[[f64; 6]],
+    max_p: usize,
+    rho_per_sys: f64,
+    stride: usize,
+) -> (f64, usize) {
     let n = points.len();
     let mut best = (f64::INFINITY, 0);
     for p in 1..=max_p {
@@ -746,29 +751,9 @@ pub fn simulate(
     } else {
         full_tp
     };
-    let total = measure_tp * n_p;
-    let c = r.c;
-    let b = c.backlash;
-    let y_start = r.y;
-    let mut states = Moments::new(y_start);
-    let mut sep = [0u64; 2];
-    let mut back = [0u64; 2];
-    let (dw1, dw2) = (c.c11 / c.k11, c.c22 / c.k22);
-    let force = |y: &[f64; 6], ex: &Excitation| {
-        [
-            ex[6] * crate::model::backlash(y[0], b[0]) + dw1 * y[3],
-            ex[7] * crate::model::backlash(y[1], b[1]) + dw2 * y[4],
-        ]
-    };
-    let mut forces = Moments::new(force(&y_start, &table[r.j]));
-    // The imposed error e_i cos(2 pi psi_i) from the table's load-plus-error
-    // column: x_i = F_i + e_i Omega_i^2 cos(2 pi psi_i).
-    let p = &train.params;
-    let (o1sq, o2sq) = (omega1 * omega1, train.omega2(omega1).powi(2));
-    let kinematic = |y: &[f64; 6], ex: &Excitation| {
-        [y[0] + (ex[2] - p.f1) / o1sq, y[1] + (ex[5] - p.f2) / o2sq]
-    };
-    let mut dte = Moments::new(kinematic(&y_start, &table[r.j]));
+    let obs = Observables::new(train, omega1);
+    let mut sums = WindowSums::new(&obs, &r.y, &table[r.j]);
+    let b = obs.backlash;
     let mut poincare = Vec::with_capacity((measure_tp / plan.sys_tp as u64 + 1) as usize);
     poincare.push(r.y);
     let tau0 = (settings.start_offset_tp * n_p + r.steps) as f64 * plan.h;
@@ -776,14 +761,14 @@ pub fn simulate(
     let mut rows = 0u64;
     for _ in 0..measure_tp / plan.sys_tp as u64 {
         r.run(sys_steps, n_p, |y, ex| {
-            states.push(y);
+            sums.states.push(y);
             for s in 0..2 {
-                sep[s] += (y[s].abs() <= b[s]) as u64;
-                back[s] += (y[s] < -b[s]) as u64;
+                sums.sep[s] += (y[s].abs() <= b[s]) as u64;
+                sums.back[s] += (y[s] < -b[s]) as u64;
             }
-            let w = force(y, ex);
-            forces.push(&w);
-            dte.push(&kinematic(y, ex));
+            let w = obs.force(y, ex);
+            sums.forces.push(&w);
+            sums.dte.push(&obs.kinematic(y, ex));
             if let Some(hst) = hist.as_deref_mut() {
                 rows += 1;
                 let tau = tau0 + rows as f64 * plan.h;
@@ -792,12 +777,130 @@ pub fn simulate(
         })?;
         poincare.push(r.y);
     }
+    let end = WindowEnd {
+        transient,
+        measure_tp,
+        sums,
+        poincare,
+        final_state: r.y,
+        steps: r.steps,
+    };
+    response_of(train, omega1, phi2, &plan, settings, end)
+}
+
+/// Per-step observables of the measurement window, shared by the scalar and
+/// the lane path so both evaluate the same expressions.
+pub(crate) struct Observables {
+    /// Half backlash per stage (units `b_n`).
+    pub(crate) backlash: [f64; 2],
+    /// `c_ii / k_ii`, the damping part of the mesh force per unit velocity.
+    pub(crate) dw: [f64; 2],
+    /// Static loads `[F1, F2]`.
+    pub(crate) load: [f64; 2],
+    /// `[Omega1^2, Omega2^2]`.
+    pub(crate) omega_sq: [f64; 2],
+}
+
+impl Observables {
+    pub(crate) fn new(train: &GearTrain, omega1: f64) -> Self {
+        let c = train.coefficients();
+        let p = &train.params;
+        Observables {
+            backlash: c.backlash,
+            dw: [c.c11 / c.k11, c.c22 / c.k22],
+            load: [p.f1, p.f2],
+            omega_sq: [omega1 * omega1, train.omega2(omega1).powi(2)],
+        }
+    }
+
+    /// Dimensionless mesh forces `kap_i f(q_i) + (c_ii / k_ii) q_i'`.
+    #[inline(always)]
+    pub(crate) fn force(&self, y: &[f64; 6], ex: &Excitation) -> [f64; 2] {
+        let b = self.backlash;
+        [
+            ex[6] * crate::model::backlash(y[0], b[0]) + self.dw[0] * y[3],
+            ex[7] * crate::model::backlash(y[1], b[1]) + self.dw[1] * y[4],
+        ]
+    }
+
+    /// Kinematic DTE `q_i + e_i cos(2 pi psi_i)`, the imposed error taken
+    /// from the table's load-plus-error column `x_i = F_i + e_i Omega_i^2 cos(2 pi psi_i)`.
+    #[inline(always)]
+    pub(crate) fn kinematic(&self, y: &[f64; 6], ex: &Excitation) -> [f64; 2] {
+        [
+            y[0] + (ex[2] - self.load[0]) / self.omega_sq[0],
+            y[1] + (ex[5] - self.load[1]) / self.omega_sq[1],
+        ]
+    }
+}
+
+/// Running sums of one measurement window.
+pub(crate) struct WindowSums {
+    pub(crate) states: Moments<6>,
+    /// Steps with tooth separation, per stage.
+    pub(crate) sep: [u64; 2],
+    /// Steps with back-side contact, per stage.
+    pub(crate) back: [u64; 2],
+    pub(crate) forces: Moments<2>,
+    pub(crate) dte: Moments<2>,
+}
+
+impl WindowSums {
+    /// Empty sums shifted by the window's first state `y` (excitation `ex`).
+    pub(crate) fn new(obs: &Observables, y: &[f64; 6], ex: &Excitation) -> Self {
+        WindowSums {
+            states: Moments::new(*y),
+            sep: [0; 2],
+            back: [0; 2],
+            forces: Moments::new(obs.force(y, ex)),
+            dte: Moments::new(obs.kinematic(y, ex)),
+        }
+    }
+}
+
+/// Everything a finished run hands to [`response_of`].
+pub(crate) struct WindowEnd {
+    pub(crate) transient: TransientReport,
+    /// Window length in `Tp`.
+    pub(crate) measure_tp: u64,
+    pub(crate) sums: WindowSums,
+    pub(crate) poincare: Vec<[f64; 6]>,
+    pub(crate) final_state: [f64; 6],
+    /// Steps integrated (transient and window).
+    pub(crate) steps: u64,
+}
+
+/// The response of a finished run, or the divergence its RMS reveals.
+pub(crate) fn response_of(
+    train: &GearTrain,
+    omega1: f64,
+    phi2: f64,
+    plan: &Plan,
+    settings: &SimSettings,
+    end: WindowEnd,
+) -> Result<Response> {
+    let WindowEnd {
+        transient,
+        measure_tp,
+        sums,
+        poincare,
+        final_state,
+        steps,
+    } = end;
+    let WindowSums {
+        states,
+        sep,
+        back,
+        forces,
+        dte,
+    } = sums;
+    let total = measure_tp * plan.n_p as u64;
     let n = total as f64;
     let rms = states.rms(n);
     if !rms.iter().all(|v| v.is_finite()) {
         return Err(Error::Diverged {
-            tau: r.steps as f64 * plan.h,
-            step: r.steps,
+            tau: steps as f64 * plan.h,
+            step: steps,
             limit: DIVERGENCE_LIMIT,
         });
     }
@@ -823,7 +926,7 @@ pub fn simulate(
         dte_peak_to_peak: std::array::from_fn(|i| dte.hi[i] - dte.lo[i]),
         period: period_of(&poincare, settings.period_tol, settings.max_period),
         poincare,
-        final_state: r.y,
+        final_state,
     })
 }
 

@@ -4,7 +4,14 @@
 //! Parallelism is at the sweep level only: independent points, or whole
 //! continuation lines, run on rayon's pool and are collected in input order,
 //! so the output does not depend on the number of threads.
+//!
+//! Independent points with a fixed transient run in SIMD lanes
+//! ([`super::lanes`]): the phasings of one speed are grouped into lanes and
+//! rayon runs the groups. The results are bit-identical to one scalar
+//! simulation per point ([`sweep_scalar`]), so the output does not depend on
+//! the lane count or the instruction set either.
 
+use super::lanes::{self, Isa};
 use super::response::{Dofs, Period, Response, SimSettings, simulate};
 use crate::error::{Error, Result};
 use crate::model::GearTrain;
@@ -162,6 +169,9 @@ fn line(
 /// [`Sweep::Both`] is one continuation chain per `phi2`: the run-up starts
 /// from `y0` at the lowest speed, the run-down from the run-up's last state
 /// at the highest speed, as a vehicle runs the band up and back down.
+///
+/// Independent points with a fixed transient ([`lanes::applies`]) run in SIMD
+/// lanes, with results bit-identical to [`sweep_scalar`].
 pub fn sweep(
     train: &GearTrain,
     omegas: &[f64],
@@ -171,8 +181,39 @@ pub fn sweep(
     y0: &[f64; 6],
     progress: Progress,
 ) -> Result<Vec<SweepPoint>> {
+    sweep_with(train, omegas, phis, mode, settings, y0, progress, true)
+}
+
+/// [`sweep`] with one scalar simulation per point: the reference the lane
+/// path must match bit for bit (same arguments, same output).
+pub fn sweep_scalar(
+    train: &GearTrain,
+    omegas: &[f64],
+    phis: &[f64],
+    mode: Sweep,
+    settings: &SimSettings,
+    y0: &[f64; 6],
+    progress: Progress,
+) -> Result<Vec<SweepPoint>> {
+    sweep_with(train, omegas, phis, mode, settings, y0, progress, false)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn sweep_with(
+    train: &GearTrain,
+    omegas: &[f64],
+    phis: &[f64],
+    mode: Sweep,
+    settings: &SimSettings,
+    y0: &[f64; 6],
+    progress: Progress,
+    use_lanes: bool,
+) -> Result<Vec<SweepPoint>> {
     check_values("omega1", omegas)?;
     check_values("phi2", phis)?;
+    if mode == Sweep::Independent && use_lanes && lanes::applies(settings) {
+        return independent_lanes(train, omegas, phis, settings, y0, progress);
+    }
     if mode == Sweep::Independent {
         // Every point is independent: parallelise over points, not lines.
         let points: Vec<(f64, f64)> = phis
@@ -202,6 +243,61 @@ pub fn sweep(
         })
         .collect::<Result<_>>()?;
     Ok(per_phi.into_iter().flatten().collect())
+}
+
+/// The independent points of [`sweep`] in lanes: for each speed the phasings
+/// in groups of [`lanes::group_sizes`], rayon over the groups, output by
+/// `phi2`, then `omega1`. The first failing point in output order is the
+/// error.
+fn independent_lanes(
+    train: &GearTrain,
+    omegas: &[f64],
+    phis: &[f64],
+    settings: &SimSettings,
+    y0: &[f64; 6],
+    progress: Progress,
+) -> Result<Vec<SweepPoint>> {
+    let isa = Isa::detect();
+    let sizes = lanes::group_sizes(phis.len(), isa);
+    // (speed index, first phasing index, phasing count)
+    let groups: Vec<(usize, usize, usize)> = (0..omegas.len())
+        .flat_map(|i| {
+            sizes.iter().scan(0, move |start, &n| {
+                let g = (i, *start, n);
+                *start += n;
+                Some(g)
+            })
+        })
+        .collect();
+    let results: Vec<Vec<Result<Response>>> = groups
+        .par_iter()
+        .map(|&(i, start, n)| {
+            let r = lanes::simulate_group(
+                train,
+                omegas[i],
+                &phis[start..start + n],
+                settings,
+                &vec![*y0; n],
+                isa,
+            );
+            progress(n as u64);
+            r
+        })
+        .collect::<Result<_>>()?;
+    let mut slots: Vec<Option<Result<Response>>> =
+        (0..omegas.len() * phis.len()).map(|_| None).collect();
+    for (&(i, start, _), rs) in groups.iter().zip(results) {
+        for (k, r) in rs.into_iter().enumerate() {
+            slots[(start + k) * omegas.len() + i] = Some(r);
+        }
+    }
+    slots
+        .into_iter()
+        .map(|s| {
+            let r = s.expect("every point belongs to one group")?;
+            Ok(SweepPoint::new(&r, Direction::Independent))
+        })
+        .collect()
 }
 
 /// Best and worst phasing at one speed, per measure.

@@ -371,6 +371,36 @@ pub fn derivative(c: &Coefficients, y: &[f64; 6], ex: &Excitation) -> [f64; 6] {
     ]
 }
 
+/// [`derivative`] for `L` independent simulations in structure-of-arrays
+/// form: `y[i][l]` is state `i` of lane `l`, `ex[c][l]` column `c` of lane
+/// `l`'s [`Excitation`] row. Each lane evaluates exactly the expressions of
+/// [`derivative`] in the same order (no reassociation, no FMA), so lane `l`
+/// of the result is bit-identical to `derivative(c, y_l, ex_l)`; the loops
+/// over lanes are what the compiler turns into vector instructions.
+#[inline(always)]
+pub fn derivative_lanes<const L: usize>(
+    c: &Coefficients,
+    y: &[[f64; L]; 6],
+    ex: &[[f64; L]; 8],
+) -> [[f64; L]; 6] {
+    let mut d = [[0.0; L]; 6];
+    for l in 0..L {
+        let f1 = backlash(y[0][l], c.backlash[0]);
+        let f2 = backlash(y[1][l], c.backlash[1]);
+        let shaft1 = c.c13 * y[5][l] + c.k13 * y[2][l];
+        let shaft2 = c.c23 * y[5][l] + c.k23 * y[2][l];
+        d[0][l] = y[3][l];
+        d[1][l] = y[4][l];
+        d[2][l] = y[5][l];
+        d[3][l] = ex[2][l] + shaft1 - c.c11 * y[3][l] - ex[0][l] * f1;
+        d[4][l] = ex[5][l] + shaft2 - c.c22 * y[4][l] - ex[3][l] * f2;
+        d[5][l] = c.c31 * y[3][l] + ex[1][l] * f1 + c.c32 * y[4][l] + ex[4][l] * f2
+            - c.c33 * y[5][l]
+            - c.k33 * y[2][l];
+    }
+    d
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

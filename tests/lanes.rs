@@ -1,0 +1,409 @@
+//! The lane integrator (issue 10): every lane result bit-identical to the
+//! scalar simulation, for each lane width and each instruction set this
+//! CPU has; divergence reported per lane exactly as the scalar path reports
+//! it; `sweep` (and the `gearopt sweep` outputs) identical to the scalar sweep.
+
+mod common;
+
+use common::paper_train;
+use gearopt::analysis::lanes::{Isa, applies, group_sizes, simulate_lanes};
+use gearopt::analysis::sweep::{Sweep, SweepPoint, sweep, sweep_scalar};
+use gearopt::analysis::{Response, SimSettings, StepsPerPeriod, Transient, simulate};
+use gearopt::input::{BUILTIN_PAPER_DESIGN, parse_design};
+use gearopt::model::GearTrain;
+use gearopt::model::build::{settings_from, train_from_design};
+use std::path::Path;
+
+fn fixed(transient_tp: u32, measure_tp: u32, n_p: u32) -> SimSettings {
+    SimSettings {
+        steps_per_period: StepsPerPeriod::Fixed(n_p),
+        transient: Transient::Fixed(transient_tp),
+        measure_periods: measure_tp,
+        ..SimSettings::default()
+    }
+}
+
+/// Every f64 of a response as bits (Debug prints each f64 in its shortest
+/// round-trip form, so equal strings mean equal values, signed zeros and
+/// NaN included), plus the fields Debug might not show as bits.
+fn fingerprint(r: &gearopt::Result<Response>) -> String {
+    match r {
+        Ok(r) => {
+            let bits: Vec<u64> = r
+                .rms
+                .to_array()
+                .iter()
+                .chain(&r.final_state)
+                .chain(r.poincare.iter().flatten())
+                .chain(&r.mesh_force_max)
+                .map(|v| v.to_bits())
+                .collect();
+            format!("{r:?} {bits:?}")
+        }
+        Err(e) => format!("error {e:?}"),
+    }
+}
+
+fn scalar_all(
+    train: &GearTrain,
+    w: f64,
+    phis: &[f64],
+    s: &SimSettings,
+    y0s: &[[f64; 6]],
+) -> Vec<String> {
+    phis.iter()
+        .zip(y0s)
+        .map(|(&p, y0)| fingerprint(&simulate(train, w, p, s, y0, None)))
+        .collect()
+}
+
+/// Run `phis` at `w` through every supported instruction set at 4 lanes
+/// (when they fit) and 8, and compare each lane with the scalar path.
+fn check_lanes(train: &GearTrain, w: f64, phis: &[f64], s: &SimSettings, y0s: &[[f64; 6]]) {
+    let want = scalar_all(train, w, phis, s, y0s);
+    let mut isas = Isa::supported();
+    isas.push(Isa::detect());
+    for isa in isas {
+        let mut runs = vec![(8, simulate_lanes::<8>(train, w, phis, s, y0s, isa))];
+        if phis.len() <= 4 {
+            runs.push((4, simulate_lanes::<4>(train, w, phis, s, y0s, isa)));
+        }
+        for (l, got) in runs {
+            let got: Vec<String> = got.unwrap().iter().map(fingerprint).collect();
+            assert_eq!(got.len(), want.len());
+            for (k, (g, e)) in got.iter().zip(&want).enumerate() {
+                assert_eq!(
+                    g, e,
+                    "{} omega1 {w} phi2 {} lanes {l} {isa:?}",
+                    train.name, phis[k]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn every_instruction_set_this_cpu_has_is_exercised() {
+    let isas = Isa::supported();
+    assert_eq!(isas[0], Isa::Baseline);
+    #[cfg(target_arch = "x86_64")]
+    {
+        assert_eq!(isas.contains(&Isa::Avx2), is_x86_feature_detected!("avx2"));
+        assert_eq!(
+            isas.contains(&Isa::Avx512),
+            is_x86_feature_detected!("avx512f")
+        );
+    }
+    assert!(isas.contains(&Isa::detect()));
+    // An instruction set the CPU lacks is refused, not run.
+    let t = paper_train(40, 20, 0.08);
+    for isa in [Isa::Avx2, Isa::Avx512] {
+        if !isa.is_supported() {
+            let r = simulate_lanes::<4>(&t, 0.9, &[0.1], &fixed(4, 4, 50), &[[0.0; 6]], isa);
+            assert!(r.is_err(), "{isa:?}");
+        }
+    }
+}
+
+#[test]
+fn lanes_match_the_scalar_path_bit_for_bit() {
+    let t = paper_train(40, 20, 0.08);
+    let s = fixed(30, 12, 200);
+    // Odd counts leave lanes empty (1, 3, 5, 7 of 4 or 8); speeds from
+    // quasi-static through the primary resonance (tooth separation) to
+    // above the second stage's mode.
+    let phis: Vec<f64> = (0..8).map(|k| 0.06 * k as f64 + 0.013).collect();
+    let mut separated = false;
+    for (w, n) in [(0.3, 8), (0.62, 3), (0.9, 5), (1.0, 1), (1.45, 7), (2.1, 4)] {
+        let y0s = vec![[0.0; 6]; n];
+        check_lanes(&t, w, &phis[..n], &s, &y0s);
+        separated |= simulate(&t, w, phis[0], &s, &y0s[0], None)
+            .unwrap()
+            .separation_fraction[0]
+            > 0.0;
+    }
+    assert!(
+        separated,
+        "no lane lost contact: the backlash branch was not exercised"
+    );
+}
+
+#[test]
+fn lanes_match_on_chaotic_long_period_and_offset_runs() {
+    // The chaos study (zeta 0.02, e 0.3) at Omega1 = 1.8: aperiodic lanes.
+    let mut chaos = paper_train(40, 20, 0.02);
+    chaos.params.e1 = 0.3;
+    chaos.params.e2 = 0.3;
+    let phis = [0.0, 0.1, 0.2, 0.3, 0.4, 0.45];
+    check_lanes(&chaos, 1.8, &phis, &fixed(60, 20, 200), &[[0.0; 6]; 6]);
+    // 40/21: a system period of 40 Tp (a 16,000-row table), unequal
+    // backlash, a start offset and distinct initial states per lane.
+    let mut t21 = paper_train(40, 21, 0.05);
+    t21.params.backlash2 = 0.6;
+    let s = SimSettings {
+        start_offset_tp: 3,
+        ..fixed(40, 40, 100)
+    };
+    let y0s: Vec<[f64; 6]> = (0..5)
+        .map(|k| [0.5 * k as f64, -0.2, 0.1, 0.0, 0.3 * k as f64, 0.0])
+        .collect();
+    check_lanes(&t21, 0.8, &[0.0, 0.004, 0.01, 0.017, 0.02], &s, &y0s);
+    // Zero transient: no Poincare point to test, as in the scalar path.
+    let t = paper_train(40, 20, 0.08);
+    check_lanes(&t, 0.9, &[0.1, 0.2, 0.3], &fixed(0, 6, 200), &[[0.0; 6]; 3]);
+}
+
+#[test]
+fn lanes_match_a_physical_design_with_force_curves() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/ev-reducer.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let design = parse_design(&text, &path).unwrap();
+    let train = train_from_design(&design).unwrap();
+    assert!(
+        train.curves.is_some(),
+        "the EV reducer uses automatic harmonics"
+    );
+    let s = SimSettings {
+        transient: Transient::Fixed(10),
+        measure_periods: 6,
+        ..settings_from(&design.numerics)
+    };
+    let range = train.phasing().phasing_range;
+    let phis: Vec<f64> = (0..6).map(|k| k as f64 * range / 6.0).collect();
+    check_lanes(&train, 0.7, &phis, &s, &vec![design.initial_state; 6]);
+}
+
+#[test]
+fn diverging_lanes_report_the_scalar_error() {
+    // Non-finite and exploding initial states next to healthy lanes.
+    let t = paper_train(40, 20, 0.08);
+    let y0s = [
+        [0.0; 6],
+        [f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0; 6],
+        [0.0, 0.0, 0.0, 0.0, 0.0, 1e12],
+        [0.1; 6],
+    ];
+    let phis = [0.1, 0.1, 0.2, 0.3, 0.4];
+    check_lanes(&t, 0.9, &phis, &fixed(10, 10, 100), &y0s);
+    let r: Vec<_> = phis
+        .iter()
+        .zip(&y0s)
+        .map(|(&p, y0)| simulate(&t, 0.9, p, &fixed(10, 10, 100), y0, None))
+        .collect();
+    assert!(r[0].is_ok() && r[1].is_err() && r[3].is_err() && r[4].is_ok());
+
+    // Negative damping: every lane grows, and the lanes cross the
+    // divergence limit at different steps (checked every Tp).
+    let unstable = paper_train(40, 20, -0.03);
+    let y0s: Vec<[f64; 6]> = [1e-3, 1.0, 1e3, 1e6, 3e7]
+        .iter()
+        .map(|&a| [a, a, 0.0, 0.0, 0.0, 0.0])
+        .collect();
+    let phis = [0.0, 0.1, 0.2, 0.3, 0.4];
+    let s = fixed(400, 10, 50);
+    check_lanes(&unstable, 1.2, &phis, &s, &y0s);
+    let steps: std::collections::BTreeSet<String> = scalar_all(&unstable, 1.2, &phis, &s, &y0s)
+        .into_iter()
+        .inspect(|f| assert!(f.starts_with("error Diverged"), "{f}"))
+        .collect();
+    assert!(steps.len() >= 3, "{steps:?}");
+}
+
+#[test]
+fn invalid_inputs_are_per_lane_errors_like_the_scalar_path() {
+    let t = paper_train(40, 20, 0.08);
+    let s = fixed(10, 4, 100);
+    let phis = [0.1, 1.5, f64::NAN, 0.3, -0.2];
+    check_lanes(&t, 0.9, &phis, &s, &[[0.0; 6]; 5]);
+    // Every lane invalid, and an invalid speed.
+    check_lanes(&t, 0.9, &[2.0, -1.0], &s, &[[0.0; 6]; 2]);
+    check_lanes(&t, -1.0, &[0.1, 0.2, 0.3], &s, &[[0.0; 6]; 3]);
+    // Misuse of the call itself.
+    let isa = Isa::detect();
+    assert!(simulate_lanes::<4>(&t, 0.9, &[0.1; 5], &s, &[[0.0; 6]; 5], isa).is_err());
+    assert!(simulate_lanes::<4>(&t, 0.9, &[], &s, &[], isa).is_err());
+    assert!(simulate_lanes::<4>(&t, 0.9, &[0.1], &s, &[[0.0; 6]; 2], isa).is_err());
+    assert!(simulate_lanes::<3>(&t, 0.9, &[0.1], &s, &[[0.0; 6]], isa).is_err());
+}
+
+#[test]
+fn settings_outside_the_lane_path_fall_back_to_scalar_runs() {
+    let t = paper_train(40, 20, 0.08);
+    let auto = SimSettings {
+        measure_periods: 6,
+        transient_cap_periods: 60,
+        ..SimSettings::default()
+    };
+    let window = SimSettings {
+        periodic_window: true,
+        ..fixed(20, 20, 200)
+    };
+    assert!(!applies(&auto) && !applies(&window) && applies(&fixed(1, 1, 16)));
+    check_lanes(&t, 0.7, &[0.0, 0.2, 0.4], &auto, &[[0.0; 6]; 3]);
+    check_lanes(&t, 0.7, &[0.0, 0.2, 0.4], &window, &[[0.0; 6]; 3]);
+}
+
+#[test]
+fn group_sizes_cover_every_phasing() {
+    for isa in Isa::supported() {
+        for n in 0..40 {
+            let g = group_sizes(n, isa);
+            assert_eq!(g.iter().sum::<usize>(), n);
+            assert!(g.iter().all(|&k| (1..=8).contains(&k)));
+            assert!(g.iter().filter(|&&k| k < isa.lanes()).count() <= 1);
+        }
+    }
+}
+
+fn sweep_json(points: &[SweepPoint]) -> String {
+    serde_json::to_string(points).unwrap()
+}
+
+#[test]
+fn sweep_in_lanes_equals_the_scalar_sweep() {
+    let t = paper_train(40, 20, 0.08);
+    let s = fixed(20, 10, 200);
+    let omegas = [0.4, 0.75, 0.95, 1.6];
+    // 11 phasings: one group of 8 and one of 3 per speed.
+    let phis: Vec<f64> = (0..11).map(|k| 0.045 * k as f64).collect();
+    let lanes = sweep(
+        &t,
+        &omegas,
+        &phis,
+        Sweep::Independent,
+        &s,
+        &[0.0; 6],
+        &|_| {},
+    )
+    .unwrap();
+    let scalar = sweep_scalar(
+        &t,
+        &omegas,
+        &phis,
+        Sweep::Independent,
+        &s,
+        &[0.0; 6],
+        &|_| {},
+    )
+    .unwrap();
+    assert_eq!(lanes.len(), omegas.len() * phis.len());
+    assert_eq!(sweep_json(&lanes), sweep_json(&scalar));
+    assert_eq!(format!("{lanes:?}"), format!("{scalar:?}"));
+    // A diverging sweep fails in both.
+    let unstable = paper_train(40, 20, -0.03);
+    let long = fixed(400, 10, 50);
+    let a = sweep(
+        &unstable,
+        &[1.2],
+        &phis,
+        Sweep::Independent,
+        &long,
+        &[1e6; 6],
+        &|_| {},
+    );
+    let b = sweep_scalar(
+        &unstable,
+        &[1.2],
+        &phis,
+        Sweep::Independent,
+        &long,
+        &[1e6; 6],
+        &|_| {},
+    );
+    assert!(a.is_err() && b.is_err());
+}
+
+/// The `gearopt sweep` CSV columns, written as the CLI writes them.
+fn csv_of(points: &[SweepPoint]) -> String {
+    let mut s = String::from(
+        "omega1,speed_rpm,phi2,direction,rms_q1,rms_q2,rms_q3,rms_dq1,rms_dq2,rms_dq3,period,\
+         separation1,separation2,backside1,backside2,transient_periods,converged\n",
+    );
+    for p in points {
+        let r = p.rms.to_array();
+        s += &format!(
+            "{},,{},independent,{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            p.omega1,
+            p.phi2,
+            r[0],
+            r[1],
+            r[2],
+            r[3],
+            r[4],
+            r[5],
+            p.period,
+            p.separation_fraction[0],
+            p.separation_fraction[1],
+            p.backside_fraction[0],
+            p.backside_fraction[1],
+            p.transient_periods,
+            p.converged
+        );
+    }
+    s
+}
+
+#[test]
+fn gearopt_sweep_outputs_equal_the_scalar_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = assert_cmd::Command::cargo_bin("gearopt")
+        .unwrap()
+        .args([
+            "sweep",
+            "--omega1",
+            "0.5:1.1:0.15",
+            "--phi2",
+            "0:0.45:0.05",
+            "--transient-periods",
+            "20",
+            "--measure-periods",
+            "10",
+            "--json",
+            "--quiet",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let design = parse_design(BUILTIN_PAPER_DESIGN, Path::new("builtin")).unwrap();
+    let train = train_from_design(&design).unwrap();
+    let s = SimSettings {
+        transient: Transient::Fixed(20),
+        measure_periods: 10,
+        ..settings_from(&design.numerics)
+    };
+    let omegas: Vec<f64> = (0..5).map(|k| 0.5 + k as f64 * 0.15).collect();
+    let phis: Vec<f64> = (0..10).map(|k| k as f64 * 0.05).collect();
+    let want = sweep_scalar(
+        &train,
+        &omegas,
+        &phis,
+        Sweep::Independent,
+        &s,
+        &design.initial_state,
+        &|_| {},
+    )
+    .unwrap();
+    // JSON: the points as the scalar sweep serialises them, plus `speed_rpm`.
+    let mut got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let points = got["points"].as_array_mut().unwrap();
+    for p in points.iter_mut() {
+        assert_eq!(
+            p.as_object_mut().unwrap().remove("speed_rpm"),
+            Some(serde_json::Value::Null)
+        );
+    }
+    let want_json: serde_json::Value = serde_json::to_value(&want).unwrap();
+    assert_eq!(
+        serde_json::to_string(&got["points"]).unwrap(),
+        serde_json::to_string(&want_json).unwrap()
+    );
+    let csv = std::fs::read_to_string(dir.path().join("sweep.csv")).unwrap();
+    assert_eq!(csv, csv_of(&want));
+}
