@@ -1,9 +1,10 @@
 //! A whole sweep on rayon's pool: a 21 x 6 slice of the paper's Fig. 8 grid
 //! (Omega1 0.2..2.2 step 0.1, phi2 0..0.5 step 0.1) at the fixed contract,
-//! 126 simulations of 40,000 RK4 steps.
+//! 126 simulations of 40,000 RK4 steps; `sweep` runs the phasings of each
+//! speed in SIMD lanes, `sweep_scalar` one scalar simulation per point.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gearopt::analysis::sweep::{Sweep, sweep};
+use gearopt::analysis::sweep::{Sweep, sweep, sweep_scalar};
 use gearopt::analysis::{SimSettings, StepsPerPeriod, Transient};
 use gearopt::model::GearTrain;
 
@@ -23,6 +24,20 @@ fn bench(c: &mut Criterion) {
     g.bench_function("fig8_slice_126_sims", |b| {
         b.iter(|| {
             sweep(
+                &train,
+                &omegas,
+                &phis,
+                Sweep::Independent,
+                &s,
+                &[0.0; 6],
+                &|_| {},
+            )
+            .unwrap()
+        })
+    });
+    g.bench_function("fig8_slice_126_sims_scalar", |b| {
+        b.iter(|| {
+            sweep_scalar(
                 &train,
                 &omegas,
                 &phis,

@@ -84,11 +84,15 @@ impl Isa {
     }
 
     /// Lane count of the full groups [`group_sizes`] forms for this
-    /// instruction set (simulations per kernel call). 8 for every set: on
-    /// AVX2 two registers per state still hide more of the RK4 latency than
-    /// one (see BENCHMARKS.md).
+    /// instruction set (simulations per kernel call): 8 for AVX-512F (one
+    /// register per state) and AVX2 (two registers per state still hide
+    /// more of the RK4 latency than one), 4 for the baseline, whose 16
+    /// two-lane registers spill at 8 lanes (BENCHMARKS.md).
     pub fn lanes(self) -> usize {
-        8
+        match self {
+            Isa::Baseline => 4,
+            Isa::Avx2 | Isa::Avx512 => 8,
+        }
     }
 }
 
