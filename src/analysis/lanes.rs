@@ -114,8 +114,8 @@ pub fn group_sizes(n: usize, isa: Isa) -> Vec<usize> {
     out
 }
 
-/// Simulate up to 8 phasings of one speed with [`simulate_lanes`] at 4 lanes
-/// (for up to 4 phasings) or 8. See [`simulate_lanes`] for the arguments
+/// Simulate up to 8 phasings (cycles) of one speed Omega1 with
+/// [`simulate_lanes`] at 4 lanes (for up to 4 phasings) or 8. See [`simulate_lanes`] for the arguments
 /// and the result.
 pub fn simulate_group(
     train: &GearTrain,
@@ -132,9 +132,10 @@ pub fn simulate_group(
     }
 }
 
-/// Simulate `train` at `omega1` for each `phis[k]` (cycles, in `[0, 1)`)
-/// from state `y0s[k]`, in `L` lanes of one kernel with instruction set
-/// `isa`. Element `k` of the result is bit-identical to
+/// Simulate `train` at `omega1` (dimensionless stage-1 mesh frequency
+/// Omega1) for each stage-2 phasing `phis[k]` (cycles, in `[0, 1)`) from
+/// state `y0s[k]` (`[q1, q2, q3, q1', q2', q3']`, units `b_n` and `b_n` per
+/// unit tau), in `L` lanes of one kernel with instruction set `isa`. Element `k` of the result is bit-identical to
 /// `simulate(train, omega1, phis[k], settings, &y0s[k], None)`, including
 /// its error (an invalid `phi2`, an invalid `omega1`, or the divergence
 /// with its step and tau). Fewer than `L` phasings leave lanes empty: they
