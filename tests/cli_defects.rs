@@ -339,28 +339,26 @@ fn errors_name_the_field_the_user_wrote() {
 fn huge_values_are_not_echoed() {
     let dir = tempfile::tempdir().unwrap();
     let design = dir.path().join("huge.toml");
-    let teeth = vec!["21"; 200_000].join(", ");
-    let text = ev_text().replace("teeth = [25, 40, 20, 32]", &format!("teeth = [{teeth}]"));
-    std::fs::write(&design, &text).unwrap();
-    let out = gearopt()
-        .args(["check", "--quiet"])
-        .arg(&design)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    // `check` on the EV reducer with `teeth` replaced by `items`: (exit, stderr).
+    let check_with_teeth = |items: &str| {
+        let text = ev_text().replace("teeth = [25, 40, 20, 32]", &format!("teeth = [{items}]"));
+        std::fs::write(&design, &text).unwrap();
+        let out = gearopt()
+            .args(["check", "--quiet"])
+            .arg(&design)
+            .output()
+            .unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (code, err) = check_with_teeth(&vec!["21"; 200_000].join(", "));
+    assert_eq!(code, Some(2));
     assert!(err.len() < 2000, "{} bytes", err.len());
     assert!(err.contains("teeth") && err.contains("got 200000"), "{err}");
     // A type error inside the same array: toml quotes the line, cut too.
-    let floats = vec!["21.5"; 150_000].join(", ");
-    let text = ev_text().replace("teeth = [25, 40, 20, 32]", &format!("teeth = [{floats}]"));
-    std::fs::write(&design, &text).unwrap();
-    let out = gearopt()
-        .args(["check", "--quiet"])
-        .arg(&design)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let (code, err) = check_with_teeth(&vec!["21.5"; 150_000].join(", "));
+    assert_eq!(code, Some(2));
     assert!(err.len() < 4000, "{} bytes", err.len());
 }

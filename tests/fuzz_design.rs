@@ -3,8 +3,9 @@
 //! a bounded message, and what parses is checked (plausibility, the model
 //! built from it) without a panic, a NaN or an unbounded message.
 //!
-//! CI runs `GEAROPT_FUZZ_CASES` cases per property (default 160); a longer
-//! run: `GEAROPT_FUZZ_CASES=20000 cargo test --release --test fuzz_design`.
+//! CI runs `GEAROPT_FUZZ_CASES` cases per property (default 160) from the
+//! fixed seed `GEAROPT_FUZZ_SEED` (default 9); a longer run:
+//! `GEAROPT_FUZZ_CASES=20000 GEAROPT_FUZZ_SEED=1 cargo test --release --test fuzz_design`.
 
 use gearopt::input::{BUILTIN_EV_REDUCER, BUILTIN_PAPER_DESIGN, parse_design};
 use proptest::prelude::*;
@@ -15,6 +16,17 @@ use std::path::Path;
 const MAX_MESSAGE: usize = 4000;
 
 const TABLE2: &str = include_str!("../designs/paper-table2.toml");
+
+/// The RNG seed: fixed, so CI runs the same cases every time (the project's
+/// rule of seeded randomness); `GEAROPT_FUZZ_SEED=N` explores others.
+fn seed() -> proptest::test_runner::RngSeed {
+    proptest::test_runner::RngSeed::Fixed(
+        std::env::var("GEAROPT_FUZZ_SEED")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(9),
+    )
+}
 
 fn cases() -> u32 {
     std::env::var("GEAROPT_FUZZ_CASES")
@@ -124,7 +136,7 @@ fn mutate(base: &str, edits: &[(prop::sample::Index, Edit)]) -> String {
             }
         }
     }
-    toml::to_string(&table).unwrap_or_default()
+    toml::to_string(&table).expect("a TOML table serialises")
 }
 
 /// Parse `text` and hold every outcome to the promises.
@@ -172,6 +184,7 @@ proptest! {
     #![proptest_config(ProptestConfig {
         cases: cases(),
         failure_persistence: None,
+        rng_seed: seed(),
         ..ProptestConfig::default()
     })]
 
@@ -215,6 +228,7 @@ fn cli_exit_codes_on_mutated_designs() {
     let mut runner = TestRunner::new(Config {
         cases: (cases() / 8).max(8),
         failure_persistence: None,
+        rng_seed: seed(),
         ..Config::default()
     });
     let strategy = (

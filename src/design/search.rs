@@ -12,7 +12,7 @@ use super::objective::{BandEval, BandObjective};
 use crate::analysis::sweep::Progress;
 use crate::error::{Error, Result};
 use crate::model::GearTrain;
-use argmin::core::{CostFunction, Executor, State};
+use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -102,7 +102,7 @@ impl CostFunction for Scalar<'_> {
     }
 }
 
-/// Brent on `sign * f` in `[a, b]`; returns the best `(x, f(x))` seen.
+/// Brent on `sign * f` in `[a, b]`; every evaluation `(x, f(x))` goes to `log`.
 fn brent(
     f: &(dyn Fn(f64) -> Result<f64> + Sync),
     sign: f64,
@@ -111,7 +111,7 @@ fn brent(
     s: &SearchSettings,
     period: f64,
     log: &Mutex<Vec<(f64, f64)>>,
-) -> Result<(f64, f64)> {
+) -> Result<()> {
     let error = Mutex::new(None);
     let problem = Scalar {
         f,
@@ -126,10 +126,8 @@ fn brent(
     if let Some(e) = error.lock().expect("error lock").take() {
         return Err(e);
     }
-    let res = res.map_err(|e| Error::invalid("phasing search", e, "a converging Brent search"))?;
-    let st = res.state();
-    let x = *st.get_best_param().unwrap_or(&a);
-    Ok((x, sign * st.get_best_cost()))
+    res.map(drop)
+        .map_err(|e| Error::invalid("phasing search", e, "a converging Brent search"))
 }
 
 /// Minimise and maximise the `period`-periodic `f` over one period: a
@@ -189,22 +187,10 @@ pub fn optimise_periodic_from(
     } else {
         Vec::new()
     };
-    let refined: Vec<(f64, f64)> = runs
-        .par_iter()
-        .map(|&(sign, k)| brent(f, sign, xs[k] - cell, xs[k] + cell, s, period, &log))
-        .collect::<Result<_>>()?;
-    let mut best = (0usize..n)
-        .map(|k| (xs[k], values[k]))
-        .fold((0.0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
-    let mut worst = (xs[kmax], values[kmax]);
-    for (&(sign, _), &(x, v)) in runs.iter().zip(&refined) {
-        if sign > 0.0 && v < best.1 {
-            best = (x, v);
-        }
-        if sign < 0.0 && v > worst.1 {
-            worst = (x, v);
-        }
-    }
+    // Every evaluation of the runs is logged; the extremes are read from
+    // the log with the grid below, so the runs' own results are not needed.
+    runs.par_iter()
+        .try_for_each(|&(sign, k)| brent(f, sign, xs[k] - cell, xs[k] + cell, s, period, &log))?;
     let reduce = |x: f64| {
         let r = x.rem_euclid(period);
         if r >= period { 0.0 } else { r }
@@ -219,17 +205,14 @@ pub fn optimise_periodic_from(
     // Parallel runs log in any order: sort for determinism.
     extra.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
     evaluations.extend(extra);
-    // A Brent run towards one extremum can pass a point beyond the other
-    // (a narrow peak beside the minimum): the extremes are those of every
-    // evaluation, not only of the runs aimed at them.
-    for &(x, v) in &evaluations {
-        if v < best.1 {
-            best = (x, v);
-        }
-        if v > worst.1 {
-            worst = (x, v);
-        }
-    }
+    // The extremes of every evaluation, grid first (ties keep the earlier):
+    // a run towards one extremum can pass a point beyond the other (a
+    // narrow peak beside the minimum), so the runs aimed at an extremum do
+    // not bound it alone.
+    let e0 = evaluations[0];
+    let (best, worst) = evaluations.iter().fold((e0, e0), |(b, w), &e| {
+        (if e.1 < b.1 { e } else { b }, if e.1 > w.1 { e } else { w })
+    });
     Ok(PeriodicOptimum {
         best_x: reduce(best.0),
         best: best.1,

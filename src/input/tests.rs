@@ -796,14 +796,24 @@ fn templates_parse_to_their_designs_without_warnings() {
         let d = parse(&text).unwrap_or_else(|e| panic!("{}: {e}\n{text}", kind.name()));
         let warnings = crate::plausibility::check_plausible(&d);
         assert!(warnings.is_empty(), "{}: {warnings:?}", kind.name());
-        // Every line is a comment, a section, a key = value or blank, and
-        // every key of the form appears (set or commented out).
+        // Every line is blank, a comment, a section header or `key = value`,
+        // at most 100 characters; a key common to both forms is listed.
         for line in text.lines() {
             assert!(line.len() <= 100, "{}: long line {line}", kind.name());
+            let well_formed = line.is_empty()
+                || line.starts_with('#')
+                || (line.starts_with('[') && line.ends_with(']'))
+                || line.split_once(" = ").is_some_and(|(k, v)| {
+                    !v.is_empty()
+                        && k.chars()
+                            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+                });
+            assert!(well_formed, "{}: line `{line}`", kind.name());
         }
         assert!(
-            text.contains("# mounting_tolerance_deg = 0.5")
-                || text.contains("mounting_tolerance_deg = 0.5")
+            text.contains("mounting_tolerance_deg = 0.5"),
+            "{}",
+            kind.name()
         );
     }
     let ev = parse(&design_template(TemplateKind::EvReducer)).unwrap();

@@ -159,39 +159,29 @@ pub fn map_physical(
     };
     // Extreme (valid but far-off) inputs can overflow a group: refuse them
     // naming the group and the design keys it is made of.
-    let groups: [(&str, f64, &str); 11] = [
+    let load = "operating.input_torque_nm (or input_power_kw), mesh.backlash_mm, inertias";
+    let groups = [
+        ("w_n", w_n, "mesh stiffness and inertias"),
         ("w22", params.w22, "mesh stiffnesses and inertias"),
         ("w33", params.w33, "shaft stiffness and inertias"),
         ("w13", params.w13, "shaft stiffness and inertias"),
         ("w23", params.w23, "shaft stiffness and inertias"),
         ("w31", params.w31, "mesh stiffness and inertias"),
         ("w32", params.w32, "mesh stiffness and inertias"),
-        (
-            "f1",
-            params.f1,
-            "operating.input_torque_nm (or input_power_kw), mesh.backlash_mm, inertias",
-        ),
-        (
-            "f2",
-            params.f2,
-            "operating.input_torque_nm (or input_power_kw), mesh.backlash_mm, inertias",
-        ),
+        ("f1", params.f1, load),
+        ("f2", params.f2, load),
         ("e1", params.e1, "mesh.static_te_um and mesh.backlash_mm"),
         ("e2", params.e2, "mesh.static_te_um and mesh.backlash_mm"),
         ("backlash2", params.backlash2, "mesh.backlash_mm"),
     ];
-    let zetas_finite = params.zeta.iter().all(|z| z.is_finite());
-    if let Some((name, value, from)) = groups
-        .iter()
-        .find(|(_, v, _)| !v.is_finite())
-        .copied()
-        .or_else(|| {
-            (!zetas_finite || !w_n.is_finite() || w_n <= 0.0).then_some((
-                "w_n, zeta",
-                w_n,
-                "mesh.damping_ratio, shaft.damping_ratio, mesh stiffness and inertias",
-            ))
-        })
+    let zetas = params.zeta.map(|z| {
+        (
+            "zeta",
+            z,
+            "mesh.damping_ratio, shaft.damping_ratio, stiffnesses and inertias",
+        )
+    });
+    if let Some(&(name, value, from)) = groups.iter().chain(&zetas).find(|(_, v, _)| !v.is_finite())
     {
         return Err(Error::invalid(
             format!("the design's dimensionless group {name} (from {from})"),
