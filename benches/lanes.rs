@@ -5,16 +5,110 @@
 //! the speed in lanes, for every instruction set this CPU has.
 //! ns per simulation-step = reported time / (lanes x 40,000); criterion's
 //! throughput figure is simulation-steps per second.
+//!
+//! The same run also times the plain C baseline `benches/c/rk4_baseline.c`
+//! (the bare scalar RK4 loop over the same table, built with the system C
+//! compiler at -O2 without FP contraction) and checks that its final state
+//! equals the Rust scalar path's bit for bit, so both do the same work.
+//! Without a C compiler (`$CC`, else `cc`) that part is skipped with a note.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use gearopt::analysis::lanes::{Isa, simulate_lanes};
+use gearopt::analysis::response::run_table;
 use gearopt::analysis::{SimSettings, StepsPerPeriod, Transient, simulate};
 use gearopt::input::{BUILTIN_PAPER_DESIGN, parse_design};
+use gearopt::model::GearTrain;
 use gearopt::model::build::train_from_design;
 use std::hint::black_box;
 use std::path::Path;
 
 const STEPS: u64 = 40_000;
+
+/// Build and run the C baseline on the table of `(0.9, 0.1)`; print its ns
+/// per step and check its final state against the scalar path.
+fn c_baseline(train: &GearTrain, s: &SimSettings) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::var_os("CARGO_TARGET_DIR")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| root.join("target"))
+        .join("c-baseline");
+    std::fs::create_dir_all(&dir).unwrap();
+    let exe = dir.join("rk4_baseline");
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let built = std::process::Command::new(&cc)
+        .args(["-O2", "-ffp-contract=off", "-o"])
+        .arg(&exe)
+        .arg(root.join("benches/c/rk4_baseline.c"))
+        .status();
+    if !matches!(built, Ok(st) if st.success()) {
+        eprintln!("C baseline skipped: `{cc}` could not build benches/c/rk4_baseline.c");
+        return;
+    }
+    let (plan, table) = run_table(train, 0.9, 0.1, s).unwrap();
+    let c = train.coefficients();
+    let mut bytes = Vec::new();
+    bytes.extend((table.len() as u64).to_le_bytes());
+    bytes.extend(STEPS.to_le_bytes());
+    let head = [
+        plan.h,
+        c.c11,
+        c.k11,
+        c.c13,
+        c.k13,
+        c.c22,
+        c.k22,
+        c.c23,
+        c.k23,
+        c.c33,
+        c.k33,
+        c.c31,
+        c.k31,
+        c.c32,
+        c.k32,
+        c.backlash[0],
+        c.backlash[1],
+    ];
+    for v in head.iter().chain(&[0.0; 6]).chain(table.iter().flatten()) {
+        bytes.extend(v.to_le_bytes());
+    }
+    let file = dir.join("table.bin");
+    std::fs::write(&file, bytes).unwrap();
+    let out = std::process::Command::new(&exe)
+        .arg(&file)
+        .arg("20")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let rust = simulate(train, 0.9, 0.1, s, &[0.0; 6], None)
+        .unwrap()
+        .final_state;
+    let want: Vec<String> = rust
+        .iter()
+        .map(|v| format!("{:016x}", v.to_bits()))
+        .collect();
+    let got: Vec<&str> = text
+        .lines()
+        .find_map(|l| l.strip_prefix("final "))
+        .unwrap()
+        .split(' ')
+        .collect();
+    assert_eq!(
+        got, want,
+        "the C loop must compute the scalar path's states"
+    );
+    let ns = text
+        .lines()
+        .find_map(|l| l.strip_prefix("ns_per_step "))
+        .unwrap();
+    eprintln!(
+        "lanes/c-baseline: {ns} ns per step (best of 20 runs of {STEPS} steps; final state bit-identical to the scalar path)"
+    );
+}
 
 fn bench(c: &mut Criterion) {
     let design = parse_design(BUILTIN_PAPER_DESIGN, Path::new("builtin")).unwrap();
@@ -25,6 +119,7 @@ fn bench(c: &mut Criterion) {
         measure_periods: 50,
         ..Default::default()
     };
+    c_baseline(&train, &s);
     let phis: Vec<f64> = (0..8).map(|k| 0.0625 * k as f64).collect();
     let mut g = c.benchmark_group("lanes");
     g.sample_size(10);

@@ -6,7 +6,7 @@
 mod common;
 
 use common::paper_train;
-use gearopt::analysis::lanes::{Isa, applies, group_sizes, simulate_lanes};
+use gearopt::analysis::lanes::{Isa, group_sizes, simulate_lanes};
 use gearopt::analysis::sweep::{Sweep, SweepPoint, sweep, sweep_scalar};
 use gearopt::analysis::{Response, SimSettings, StepsPerPeriod, Transient, simulate};
 use gearopt::input::{BUILTIN_PAPER_DESIGN, parse_design};
@@ -227,31 +227,141 @@ fn invalid_inputs_are_per_lane_errors_like_the_scalar_path() {
     assert!(simulate_lanes::<3>(&t, 0.9, &[0.1], &s, &[[0.0; 6]], isa).is_err());
 }
 
-#[test]
-fn settings_outside_the_lane_path_fall_back_to_scalar_runs() {
-    let t = paper_train(40, 20, 0.08);
-    let auto = SimSettings {
-        measure_periods: 6,
-        transient_cap_periods: 60,
+fn auto(measure_tp: u32, cap_tp: u32, periodic_window: bool) -> SimSettings {
+    SimSettings {
+        measure_periods: measure_tp,
+        transient_cap_periods: cap_tp,
+        periodic_window,
         ..SimSettings::default()
-    };
-    let window = SimSettings {
-        periodic_window: true,
-        ..fixed(20, 20, 200)
-    };
-    assert!(!applies(&auto) && !applies(&window) && applies(&fixed(1, 1, 16)));
-    check_lanes(&t, 0.7, &[0.0, 0.2, 0.4], &auto, &[[0.0; 6]; 3]);
-    check_lanes(&t, 0.7, &[0.0, 0.2, 0.4], &window, &[[0.0; 6]; 3]);
+    }
+}
+
+#[test]
+fn automatic_transients_end_per_lane_as_in_the_scalar_path() {
+    // Lanes of one group whose automatic transients end at different
+    // times: near the primary resonance the phasings converge after
+    // different numbers of system periods, some not at all before the cap
+    // (the chaos study runs all to the cap), and with `periodic_window` the windows differ too.
+    let t = paper_train(40, 20, 0.08);
+    let phis: Vec<f64> = (0..8).map(|k| 0.0625 * k as f64).collect();
+    let y0s: Vec<[f64; 6]> = (0..8)
+        .map(|k| [0.3 * k as f64, -0.1 * k as f64, 0.0, 0.0, 0.0, 0.2])
+        .collect();
+    for (w, n) in [(0.7, 8), (0.95, 5), (1.45, 3)] {
+        check_lanes(&t, w, &phis[..n], &auto(20, 600, false), &y0s[..n]);
+        check_lanes(&t, w, &phis[..n], &auto(50, 600, true), &y0s[..n]);
+    }
+    let mut chaos = paper_train(40, 20, 0.02);
+    chaos.params.e1 = 0.3;
+    chaos.params.e2 = 0.3;
+    let phis = [0.0, 0.1, 0.2, 0.3, 0.4, 0.45, 0.05];
+    check_lanes(&chaos, 1.8, &phis, &auto(20, 300, true), &[[0.0; 6]; 7]);
+    // The transient lengths really differ between lanes (else the test
+    // shows nothing); the chaotic lanes above all run to the cap.
+    let lengths: std::collections::BTreeSet<u64> = (0..8)
+        .map(|k| {
+            simulate(
+                &t,
+                0.7,
+                0.0625 * k as f64,
+                &auto(20, 600, false),
+                &y0s[k],
+                None,
+            )
+            .unwrap()
+            .transient
+            .periods
+        })
+        .collect();
+    assert!(lengths.len() >= 3, "{lengths:?}");
+    // 40/21 (system period 40 Tp): the convergence test on one point per
+    // mesh period (stride) with a periodic window.
+    let t21 = paper_train(40, 21, 0.08);
+    check_lanes(
+        &t21,
+        0.8,
+        &[0.0, 0.006, 0.012, 0.018, 0.024],
+        &auto(80, 400, true),
+        &[[0.0; 6]; 5],
+    );
+    // A lane diverging in its automatic transient beside converging ones.
+    let unstable = paper_train(40, 20, -0.03);
+    let y0s = [[1e-3; 6], [1e6; 6], [3e7; 6]];
+    check_lanes(
+        &unstable,
+        1.2,
+        &[0.0, 0.1, 0.2],
+        &auto(10, 3000, true),
+        &y0s,
+    );
+    check_lanes(
+        &t,
+        0.9,
+        &[0.1, 0.2],
+        &auto(10, 60, false),
+        &[[0.0; 6], [f64::NAN; 6]],
+    );
+}
+
+#[test]
+fn continuation_sweeps_in_lanes_equal_the_scalar_sweeps() {
+    // The advisor's settings (automatic transient, periodic window) and
+    // the default ones, through the primary resonance with its jumps, both
+    // directions; 11 phasings (a group of 8 and one of 3).
+    let t = paper_train(40, 20, 0.08);
+    let omegas: Vec<f64> = (0..9).map(|k| 0.6 + 0.025 * k as f64).collect();
+    let phis: Vec<f64> = (0..11).map(|k| 0.045 * k as f64).collect();
+    for s in [
+        auto(20, 600, true),
+        auto(20, 600, false),
+        fixed(30, 10, 200),
+    ] {
+        for mode in [Sweep::Both, Sweep::Up, Sweep::Down] {
+            let y0 = [0.0; 6];
+            let a = sweep(&t, &omegas, &phis, mode, &s, &y0, &|_| {}).unwrap();
+            let b = sweep_scalar(&t, &omegas, &phis, mode, &s, &y0, &|_| {}).unwrap();
+            assert_eq!(format!("{a:?}"), format!("{b:?}"), "{mode:?} {s:?}");
+            assert_eq!(sweep_json(&a), sweep_json(&b));
+        }
+    }
+    // A phasing that diverges leaves the group; the sweep fails in both.
+    let unstable = paper_train(40, 20, -0.03);
+    let s = auto(10, 200, true);
+    let a = sweep(
+        &unstable,
+        &[1.1, 1.2],
+        &phis,
+        Sweep::Both,
+        &s,
+        &[1e6; 6],
+        &|_| {},
+    );
+    let b = sweep_scalar(
+        &unstable,
+        &[1.1, 1.2],
+        &phis,
+        Sweep::Both,
+        &s,
+        &[1e6; 6],
+        &|_| {},
+    );
+    assert_eq!(format!("{a:?}"), format!("{b:?}"));
+    assert!(a.is_err());
 }
 
 #[test]
 fn group_sizes_cover_every_phasing() {
     for isa in Isa::supported() {
         for n in 0..40 {
-            let g = group_sizes(n, isa);
-            assert_eq!(g.iter().sum::<usize>(), n);
-            assert!(g.iter().all(|&k| (1..=8).contains(&k)));
-            assert!(g.iter().filter(|&&k| k < isa.lanes()).count() <= 1);
+            for min_groups in [1, 2, 3, 64] {
+                let g = group_sizes(n, isa, min_groups);
+                assert_eq!(g.iter().sum::<usize>(), n);
+                assert!(g.iter().all(|&k| (1..=isa.lanes()).contains(&k)));
+                // The fewest groups that fit, but at least `min_groups`.
+                assert_eq!(g.len(), n.div_ceil(isa.lanes()).max(min_groups.min(n)));
+                // Sizes as equal as possible, larger first.
+                assert!(g.windows(2).all(|w| w[0] >= w[1] && w[0] - w[1] <= 1));
+            }
         }
     }
 }
@@ -406,4 +516,72 @@ fn gearopt_sweep_outputs_equal_the_scalar_sweep() {
     );
     let csv = std::fs::read_to_string(dir.path().join("sweep.csv")).unwrap();
     assert_eq!(csv, csv_of(&want));
+}
+
+#[test]
+fn bifurcation_diagrams_in_lanes_equal_the_scalar_ones() {
+    use gearopt::analysis::bifurcation::{
+        BifurcationSettings, Param, bifurcation, bifurcation_scalar,
+    };
+    let mut t = paper_train(40, 20, 0.02);
+    t.params.e1 = 0.3;
+    t.params.e2 = 0.3;
+    let s = BifurcationSettings {
+        sim: auto(1, 200, false),
+        points: 12,
+        omega1: 1.8,
+        phi2: 0.1,
+        lyapunov_periods: None,
+    };
+    // 11 values: groups of lanes; phi2 and e share the speed and the
+    // coefficients, omega1 and zeta run one value at a time.
+    for (param, values) in [
+        (
+            Param::Phi2,
+            (0..11).map(|k| 0.04 * k as f64).collect::<Vec<_>>(),
+        ),
+        (Param::E, (0..11).map(|k| 0.05 + 0.03 * k as f64).collect()),
+        (Param::E2, (0..6).map(|k| 0.1 * k as f64).collect()),
+        (Param::Omega1, vec![1.5, 1.6, 1.7]),
+        (Param::Zeta, vec![0.02, 0.05]),
+    ] {
+        let a = bifurcation(&t, param, &values, &s, &[0.0; 6], &|_| {}).unwrap();
+        let b = bifurcation_scalar(&t, param, &values, &s, &[0.0; 6], &|_| {}).unwrap();
+        assert_eq!(format!("{a:?}"), format!("{b:?}"), "{param:?}");
+        assert_eq!(a.len(), values.len());
+    }
+    // An invalid value is an error in both.
+    let bad = [0.1, -0.2, 0.3];
+    assert!(bifurcation(&t, Param::E, &bad, &s, &[0.0; 6], &|_| {}).is_err());
+    assert!(bifurcation_scalar(&t, Param::E, &bad, &s, &[0.0; 6], &|_| {}).is_err());
+}
+
+#[test]
+fn lanes_of_several_trains_must_differ_only_in_the_error_amplitudes() {
+    use gearopt::analysis::lanes::simulate_group_of;
+    let t = paper_train(40, 20, 0.08);
+    let mut e = t.clone();
+    e.params.e1 = 0.2;
+    let mut z = t.clone();
+    z.params.zeta = [0.05; 7];
+    let s = fixed(20, 10, 200);
+    let isa = Isa::detect();
+    let got = simulate_group_of(
+        &[&t, &e, &t],
+        0.9,
+        &[0.1, 0.1, 0.3],
+        &s,
+        &[[0.0; 6]; 3],
+        isa,
+    )
+    .unwrap();
+    for (r, tr, p) in [(&got[0], &t, 0.1), (&got[1], &e, 0.1), (&got[2], &t, 0.3)] {
+        let want = simulate(tr, 0.9, p, &s, &[0.0; 6], None);
+        assert_eq!(fingerprint(r), fingerprint(&want));
+    }
+    assert_ne!(fingerprint(&got[0]), fingerprint(&got[1]));
+    let err = simulate_group_of(&[&t, &z], 0.9, &[0.1, 0.2], &s, &[[0.0; 6]; 2], isa);
+    assert!(err.unwrap_err().to_string().contains("beyond e1, e2"));
+    assert!(simulate_group_of(&[&t], 0.9, &[0.1, 0.2], &s, &[[0.0; 6]; 2], isa).is_err());
+    assert!(simulate_group_of(&[], 0.9, &[], &s, &[], isa).is_err());
 }

@@ -2,6 +2,7 @@
 //! `T_sys`, MODEL.md section 2) against a parameter, with the period label
 //! and optionally the largest Lyapunov exponent (paper Figs. 12 and 14).
 
+use super::lanes::{self, Isa};
 use super::response::{Period, SimSettings, simulate};
 use super::sweep::Progress;
 use crate::error::{Error, Result};
@@ -104,8 +105,95 @@ pub struct BifurcationSettings {
 }
 
 /// The diagram over `values` (independent runs from `y0`, in parallel,
-/// collected in input order).
+/// collected in input order). Values that share the speed and the
+/// coefficients (`phi2`, `e1`, `e2`, `e`) run in SIMD lanes, in groups of
+/// [`lanes::group_sizes`]; `omega1` and `zeta` change the step or the
+/// coefficients, so each of their values runs alone. The results are the
+/// same either way (`tests/lanes.rs`).
 pub fn bifurcation(
+    train: &GearTrain,
+    param: Param,
+    values: &[f64],
+    s: &BifurcationSettings,
+    y0: &[f64; 6],
+    progress: Progress,
+) -> Result<Vec<BifurcationPoint>> {
+    if s.points == 0 {
+        return Err(Error::invalid("points", 0, "an integer >= 1"));
+    }
+    let sys_tp = train.phasing().system_period_mesh_cycles;
+    let sim = SimSettings {
+        measure_periods: s.points.saturating_mul(sys_tp),
+        ..s.sim
+    };
+    let in_lanes = matches!(param, Param::Phi2 | Param::E1 | Param::E2 | Param::E);
+    let isa = Isa::detect();
+    let sizes = if in_lanes {
+        lanes::group_sizes(values.len(), isa, rayon::current_num_threads())
+    } else {
+        vec![1; values.len()]
+    };
+    let starts: Vec<usize> = sizes
+        .iter()
+        .scan(0, |a, &n| {
+            let k = *a;
+            *a += n;
+            Some(k)
+        })
+        .collect();
+    let groups: Vec<Vec<BifurcationPoint>> = starts
+        .par_iter()
+        .zip(&sizes)
+        .map(|(&first, &n)| {
+            let vals = &values[first..first + n];
+            let runs = vals
+                .iter()
+                .map(|&v| param.apply(train, s.omega1, s.phi2, v))
+                .collect::<Result<Vec<_>>>()?;
+            let trains: Vec<&GearTrain> = runs.iter().map(|(t, _, _)| t).collect();
+            let phis: Vec<f64> = runs.iter().map(|r| r.2).collect();
+            let w = runs[0].1;
+            let results = if n == 1 {
+                vec![simulate(trains[0], w, phis[0], &sim, y0, None)]
+            } else {
+                lanes::simulate_group_of(&trains, w, &phis, &sim, &vec![*y0; n], isa)?
+            };
+            let mut out = Vec::with_capacity(n);
+            for ((&v, (t, w, p)), r) in vals.iter().zip(&runs).zip(results) {
+                let r = r?;
+                let (lle, half) = match s.lyapunov_periods {
+                    Some(n) => {
+                        let n_p = r.steps_per_period;
+                        // Continue from the end of the window: already on the attractor.
+                        let l =
+                            super::lyapunov::gear_lyapunov(t, *w, *p, n_p, &r.final_state, 0, n)?;
+                        (Some(l.lle), Some(l.lle_second_half))
+                    }
+                    None => (None, None),
+                };
+                progress(1);
+                out.push(BifurcationPoint {
+                    value: v,
+                    omega1: *w,
+                    phi2: *p,
+                    period: r.period,
+                    poincare_q1: r.poincare.iter().skip(1).map(|y| y[0]).collect(),
+                    poincare_q2: r.poincare.iter().skip(1).map(|y| y[1]).collect(),
+                    transient_periods: r.transient.periods,
+                    converged: r.transient.converged,
+                    lle,
+                    lle_second_half: half,
+                });
+            }
+            Ok(out)
+        })
+        .collect::<Result<_>>()?;
+    Ok(groups.into_iter().flatten().collect())
+}
+
+/// [`bifurcation`] with one scalar simulation per value: the reference the
+/// lane path must match (same arguments, same output).
+pub fn bifurcation_scalar(
     train: &GearTrain,
     param: Param,
     values: &[f64],

@@ -24,23 +24,22 @@
 //! baseline only. FMA is never enabled explicitly; AVX-512F implies it in
 //! LLVM, but without contraction flags no `a * b + c` is fused.
 //!
-//! **Scope.** Lanes run fixed transients ([`Transient::Fixed`]) without
-//! [`SimSettings::periodic_window`]: all lanes then integrate the same
-//! number of steps. Other settings (the automatic transient, whose lanes
-//! stop at different times) fall back to one scalar [`simulate`] per lane,
-//! with the same results.
+//! **Every setting.** Each lane follows the scalar run's schedule on its
+//! own (fixed or automatic transient, full or periodic window), so lanes
+//! finish at different times: the group runs until its last lane ends, the
+//! finished ones riding along, their results taken when they finished
+//! (masked, not refilled: the lanes of a group share the table position).
 
 // Index loops over states and lanes keep each lane's expressions literally
 // those of the scalar path.
 #![allow(clippy::needless_range_loop)]
 
 use super::response::{
-    BLOCK, Observables, Plan, Response, SimSettings, Transient, TransientReport, WindowEnd,
-    WindowSums, check_finite, excitation_table, residual, response_of, simulate,
+    Observables, Plan, Response, Schedule, SimSettings, TransientReport, TransientState, WindowEnd,
+    WindowSums, check_finite, excitation_table, response_of, simulate,
 };
 use crate::error::{Error, Result};
-use crate::model::{Coefficients, GearTrain, derivative_lanes};
-use std::f64::consts::PI;
+use crate::model::{Coefficients, Excitation, GearTrain, derivative_lanes};
 
 /// Instruction set of the lane kernel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -96,27 +95,22 @@ impl Isa {
     }
 }
 
-/// Whether [`simulate_lanes`] runs `settings` in lanes (fixed transient, no
-/// periodic window) rather than one scalar simulation per lane.
-pub fn applies(settings: &SimSettings) -> bool {
-    matches!(settings.transient, Transient::Fixed(_)) && !settings.periodic_window
-}
-
 /// Split `n` simulations of one speed into groups for [`simulate_group`]:
-/// full groups of `isa.lanes()`, then the remainder as one group (run at 4
-/// lanes when it has at most 4, so at most 3 lanes are padding).
-pub fn group_sizes(n: usize, isa: Isa) -> Vec<usize> {
-    let w = isa.lanes();
-    let mut out = vec![w; n / w];
-    if !n.is_multiple_of(w) {
-        out.push(n % w);
+/// the fewest groups of at most `isa.lanes()`, but at least `min_groups`
+/// (at most `n`) so that that many threads have work, with sizes as equal
+/// as possible (larger first).
+pub fn group_sizes(n: usize, isa: Isa, min_groups: usize) -> Vec<usize> {
+    let g = n.div_ceil(isa.lanes()).max(min_groups.min(n));
+    if g == 0 {
+        return Vec::new();
     }
-    out
+    (0..g).map(|k| n / g + usize::from(k < n % g)).collect()
 }
 
-/// Simulate up to 8 phasings (cycles) of one speed Omega1 with
-/// [`simulate_lanes`] at 4 lanes (for up to 4 phasings) or 8. See [`simulate_lanes`] for the arguments
-/// and the result.
+/// Simulate up to 8 phasings (cycles) of one speed Omega1: one phasing by
+/// the scalar [`simulate`] (a lane kernel with one real lane is slower),
+/// more with [`simulate_lanes`] at 4 lanes (up to 4 phasings) or 8. See
+/// [`simulate_lanes`] for the arguments and the result.
 pub fn simulate_group(
     train: &GearTrain,
     omega1: f64,
@@ -125,11 +119,64 @@ pub fn simulate_group(
     y0s: &[[f64; 6]],
     isa: Isa,
 ) -> Result<Vec<Result<Response>>> {
-    if phis.len() <= 4 {
+    if phis.len() == 1 && y0s.len() == 1 {
+        Ok(vec![simulate(
+            train, omega1, phis[0], settings, &y0s[0], None,
+        )])
+    } else if phis.len() <= 4 {
         simulate_lanes::<4>(train, omega1, phis, settings, y0s, isa)
     } else {
         simulate_lanes::<8>(train, omega1, phis, settings, y0s, isa)
     }
+}
+
+/// [`simulate_group`] for lanes with their own trains that differ at most
+/// in the transmission-error amplitudes `e1`, `e2` (which enter only the
+/// excitation table): `trains[k]` at `phis[k]`, bit-identical to
+/// `simulate(trains[k], omega1, phis[k], settings, &y0s[k], None)`. Used by
+/// bifurcation diagrams over `e`.
+///
+/// # Errors
+/// As [`simulate_lanes`], and trains that differ in anything but `e1`, `e2`,
+/// or a count other than one per phasing.
+pub fn simulate_group_of(
+    trains: &[&GearTrain],
+    omega1: f64,
+    phis: &[f64],
+    settings: &SimSettings,
+    y0s: &[[f64; 6]],
+    isa: Isa,
+) -> Result<Vec<Result<Response>>> {
+    if phis.is_empty() || trains.len() != phis.len() {
+        return Err(Error::invalid(
+            "trains",
+            format!("{} trains", trains.len()),
+            format!("one per phasing ({})", phis.len()),
+        ));
+    }
+    let first = trains[0];
+    let same = |t: &GearTrain| {
+        let mut u = t.clone();
+        u.params.e1 = first.params.e1;
+        u.params.e2 = first.params.e2;
+        u == *first
+    };
+    if let Some(k) = trains.iter().position(|t| !same(t)) {
+        return Err(Error::invalid(
+            "trains",
+            format!("train {k} differs from train 0 beyond e1, e2"),
+            "trains that differ at most in the transmission-error amplitudes",
+        ));
+    }
+    if phis.len() == 1 {
+        return simulate_group(first, omega1, phis, settings, y0s, isa);
+    }
+    check_call(if phis.len() <= 4 { 4 } else { 8 }, phis, y0s, isa)?;
+    Ok(if phis.len() <= 4 {
+        run_lanes::<4>(trains, omega1, phis, settings, y0s, isa)
+    } else {
+        run_lanes::<8>(trains, omega1, phis, settings, y0s, isa)
+    })
 }
 
 /// Simulate `train` at `omega1` (dimensionless stage-1 mesh frequency
@@ -140,8 +187,6 @@ pub fn simulate_group(
 /// its error (an invalid `phi2`, an invalid `omega1`, or the divergence
 /// with its step and tau). Fewer than `L` phasings leave lanes empty: they
 /// are padded with a copy and discarded.
-///
-/// Settings outside [`applies`] run one scalar [`simulate`] per phasing.
 ///
 /// # Errors
 /// Only misuse is an error of the call itself: `phis` empty or longer than
@@ -155,14 +200,27 @@ pub fn simulate_lanes<const L: usize>(
     y0s: &[[f64; 6]],
     isa: Isa,
 ) -> Result<Vec<Result<Response>>> {
-    if L != 4 && L != 8 {
-        return Err(Error::invalid("lanes", L, "4 or 8"));
+    check_call(L, phis, y0s, isa)?;
+    Ok(run_lanes::<L>(
+        &vec![train; phis.len()],
+        omega1,
+        phis,
+        settings,
+        y0s,
+        isa,
+    ))
+}
+
+/// The misuse checks of [`simulate_lanes`] at `l` lanes.
+fn check_call(l: usize, phis: &[f64], y0s: &[[f64; 6]], isa: Isa) -> Result<()> {
+    if l != 4 && l != 8 {
+        return Err(Error::invalid("lanes", l, "4 or 8"));
     }
-    if phis.is_empty() || phis.len() > L {
+    if phis.is_empty() || phis.len() > l {
         return Err(Error::invalid(
             "phis",
             format!("{} phasings", phis.len()),
-            format!("1 to {L} phasings"),
+            format!("1 to {l} phasings"),
         ));
     }
     if y0s.len() != phis.len() {
@@ -179,14 +237,7 @@ pub fn simulate_lanes<const L: usize>(
             format!("one this CPU supports: {:?}", Isa::supported()),
         ));
     }
-    if !applies(settings) {
-        return Ok(phis
-            .iter()
-            .zip(y0s)
-            .map(|(&p, y0)| simulate(train, omega1, p, settings, y0, None))
-            .collect());
-    }
-    Ok(run_lanes::<L>(train, omega1, phis, settings, y0s, isa))
+    Ok(())
 }
 
 /// Lane `l` of a structure-of-arrays value.
@@ -262,6 +313,28 @@ struct LaneSums<const L: usize> {
 }
 
 impl<const L: usize> LaneSums<L> {
+    /// Load lane `l` with the scalar sums `s`.
+    fn set_lane(&mut self, l: usize, s: &WindowSums) {
+        self.states.set_lane(l, &s.states);
+        self.forces.set_lane(l, &s.forces);
+        self.dte.set_lane(l, &s.dte);
+        for st in 0..2 {
+            self.sep[st][l] = s.sep[st];
+            self.back[st][l] = s.back[st];
+        }
+    }
+
+    /// The scalar sums of lane `l`.
+    fn get_lane(&self, l: usize) -> WindowSums {
+        WindowSums {
+            states: self.states.get_lane(l),
+            sep: [self.sep[0][l], self.sep[1][l]],
+            back: [self.back[0][l], self.back[1][l]],
+            forces: self.forces.get_lane(l),
+            dte: self.dte.get_lane(l),
+        }
+    }
+
     /// The observation of the scalar window loop, lane by lane, after a
     /// step that ended at excitation row `ex`.
     #[inline(always)]
@@ -463,16 +536,77 @@ impl<const L: usize> Group<'_, L> {
     }
 }
 
-/// The lane path of [`simulate_lanes`] (arguments checked, settings in [`applies`]).
+/// Where one simulation stands.
+enum Stage {
+    /// In its transient, `left` steps before the end of the current chunk.
+    Transient { state: TransientState, left: u64 },
+    /// In its window of `measure_tp`, `chunks` system periods still to run
+    /// (the current one included) and `left` steps before the end of the
+    /// current one.
+    Window {
+        transient: TransientReport,
+        measure_tp: u64,
+        poincare: Vec<[f64; 6]>,
+        chunks: u64,
+        left: u64,
+    },
+    /// Finished.
+    Done,
+}
+
+/// One simulation moving between lane groups: its output slot, state and
+/// stage, and its window sums while in the window.
+struct Job {
+    slot: usize,
+    y: [f64; 6],
+    stage: Stage,
+    sums: Option<WindowSums>,
+}
+
+/// What every group of one call shares: the run's constants and the
+/// scalar excitation table of each simulation.
+struct Ctx<'a> {
+    train: &'a GearTrain,
+    omega1: f64,
+    phis: &'a [f64],
+    settings: &'a SimSettings,
+    plan: Plan,
+    schedule: Schedule,
+    tables: Vec<Vec<Excitation>>,
+    isa: Isa,
+}
+
+/// Kernel width for `active` simulations: 1, 4 or 8.
+fn width(active: usize) -> usize {
+    match active {
+        0 | 1 => 1,
+        2..=4 => 4,
+        _ => 8,
+    }
+}
+
+/// The lane path of [`simulate_lanes`] (arguments checked).
+///
+/// Every simulation follows the scalar run's schedule ([`Schedule`],
+/// [`TransientState`]) on its own: the kernel advances all lanes to the
+/// nearest chunk end of any lane (chunks are whole mesh periods), then each
+/// lane at a chunk end takes the scalar path's next decision. The window
+/// sums are observed for every lane while any lane is in its window; a
+/// lane's sums are reset when its window starts, so what it observed before
+/// does not count. When simulations finish, the rest move to a narrower
+/// kernel (8 lanes, 4, then 1 when one is left), so a long transient does
+/// not hold a wide group: the lanes share the table position and the step
+/// count, which moving keeps, and the operations per lane do not depend on
+/// the width, so the results do not either.
 fn run_lanes<const L: usize>(
-    train: &GearTrain,
+    trains: &[&GearTrain],
     omega1: f64,
     phis: &[f64],
     settings: &SimSettings,
     y0s: &[[f64; 6]],
     isa: Isa,
 ) -> Vec<Result<Response>> {
-    let n = phis.len();
+    let train = trains[0];
     // The per-simulation input errors of `simulate`, in its order.
     let mut out: Vec<Option<Result<Response>>> = phis
         .iter()
@@ -483,169 +617,253 @@ fn run_lanes<const L: usize>(
             Plan::new(train, omega1, settings).err().map(Err)
         })
         .collect();
-    let Some(src) = out.iter().position(|o| o.is_none()) else {
+    if out.iter().all(|o| o.is_some()) {
         return out.into_iter().flatten().collect();
-    };
+    }
     let plan = Plan::new(train, omega1, settings).expect("checked above");
-    let Transient::Fixed(transient_tp) = settings.transient else {
-        unreachable!("simulate_lanes runs lanes only for fixed transients")
+    let schedule = Schedule::new(&plan, settings, omega1);
+    let tables = phis
+        .iter()
+        .zip(&out)
+        .zip(trains)
+        .map(|((&p, o), t)| {
+            if o.is_none() {
+                excitation_table(t, omega1, p, &plan)
+            } else {
+                Vec::new()
+            }
+        })
+        .collect();
+    let ctx = Ctx {
+        train,
+        omega1,
+        phis,
+        settings,
+        plan,
+        schedule,
+        tables,
+        isa,
     };
-    // Lane l runs simulation `who[l]`: its own, or a copy of `src` as padding.
-    let who: [usize; L] = std::array::from_fn(|l| if l < n && out[l].is_none() { l } else { src });
-    let real: [bool; L] = std::array::from_fn(|l| l < n && out[l].is_none());
-
-    // Interleaved table, built lane by lane from the scalar tables.
+    let mut jobs: Vec<Job> = (0..phis.len())
+        .filter(|&k| out[k].is_none())
+        .map(|k| Job {
+            slot: k,
+            y: y0s[k],
+            stage: Stage::Transient {
+                state: TransientState::new(&ctx.schedule, &y0s[k]),
+                left: 0,
+            },
+            sums: None,
+        })
+        .collect();
     let n_p = plan.n_p as u64;
-    let mut table: Vec<[[f64; L]; 8]> = Vec::new();
-    for l in 0..L {
-        if !real[l] {
-            continue;
-        }
-        let t = excitation_table(train, omega1, phis[l], &plan);
-        if table.is_empty() {
-            table = vec![[[0.0; L]; 8]; t.len()];
-        }
-        for (row, ex) in table.iter_mut().zip(&t) {
+    let len = ctx.tables[jobs[0].slot].len() as u64;
+    let mut j = ((2 * n_p * settings.start_offset_tp) % len) as usize;
+    let mut steps = 0;
+    let mut w = L;
+    while !jobs.is_empty() {
+        jobs = match w {
+            8 => run_group::<8>(&ctx, jobs, &mut j, &mut steps, &mut out),
+            4 => run_group::<4>(&ctx, jobs, &mut j, &mut steps, &mut out),
+            _ => run_group::<1>(&ctx, jobs, &mut j, &mut steps, &mut out),
+        };
+        w = width(jobs.len());
+    }
+    out.into_iter()
+        .map(|o| o.expect("every simulation has a result"))
+        .collect()
+}
+
+/// Run `jobs` (at most `L`) in one `L`-lane group from table position `j`
+/// after `steps` steps, writing finished results into `out`, until all
+/// finished (empty result) or so few are left that a narrower kernel
+/// fits: then the unfinished ones are returned, with `j` and `steps`
+/// where the group stopped. Padding lanes run a copy of the first job.
+fn run_group<const L: usize>(
+    ctx: &Ctx<'_>,
+    jobs: Vec<Job>,
+    j: &mut usize,
+    steps: &mut u64,
+    out: &mut [Option<Result<Response>>],
+) -> Vec<Job> {
+    debug_assert!(!jobs.is_empty() && jobs.len() <= L);
+    let n = jobs.len();
+    let who: [usize; L] = std::array::from_fn(|l| jobs[if l < n { l } else { 0 }].slot);
+    // Interleaved table of the lanes.
+    let rows = ctx.tables[who[0]].len();
+    let mut table: Vec<[[f64; L]; 8]> = vec![[[0.0; L]; 8]; rows];
+    for (l, &k) in who.iter().enumerate() {
+        for (row, ex) in table.iter_mut().zip(&ctx.tables[k]) {
             for c in 0..8 {
                 row[c][l] = ex[c];
             }
         }
     }
-    for l in (0..L).filter(|&l| who[l] != l) {
-        for row in table.iter_mut() {
-            for c in 0..8 {
-                row[c][l] = row[c][src];
-            }
-        }
-    }
-    let j0 = ((2 * n_p * settings.start_offset_tp) % table.len() as u64) as usize;
     let mut y = [[0.0; L]; 6];
-    for (l, &k) in who.iter().enumerate() {
-        for i in 0..6 {
-            y[i][l] = y0s[k][i];
-        }
-    }
-    let obs = Observables::new(train, omega1);
     let mut sums = LaneSums {
-        obs,
+        obs: Observables::new(ctx.train, ctx.omega1),
         states: LaneMoments::new(),
         sep: [[0; L]; 2],
         back: [[0; L]; 2],
         forces: LaneMoments::new(),
         dte: LaneMoments::new(),
     };
+    let mut slots = [0; L];
+    let mut stages: [Stage; L] = std::array::from_fn(|_| Stage::Done);
+    for (l, job) in jobs.into_iter().enumerate() {
+        slots[l] = job.slot;
+        for i in 0..6 {
+            y[i][l] = job.y[i];
+        }
+        if let Some(s) = &job.sums {
+            sums.set_lane(l, s);
+        }
+        stages[l] = job.stage;
+    }
+    for l in n..L {
+        for i in 0..6 {
+            y[i][l] = y[i][0];
+        }
+    }
     let mut g = Group {
         runner: LaneRunner {
-            c: train.coefficients(),
-            h: plan.h,
+            c: ctx.train.coefficients(),
+            h: ctx.plan.h,
             table: &table,
-            j: j0,
+            j: *j,
             y,
         },
-        isa,
-        n_p,
-        steps: 0,
+        isa: ctx.isa,
+        n_p: ctx.plan.n_p as u64,
+        steps: *steps,
         failed: std::array::from_fn(|_| None),
     };
-
-    // Transient: the scalar loop of a fixed transient (stride 1, one
-    // Poincare point per system period, ends exactly at the rounded length).
-    // Its residual is evaluated once at the end, on the same last points the
-    // scalar loop's final evaluation sees; in fixed mode the residual never
-    // ends the loop early.
-    let sys_tp = plan.sys_tp as u64;
-    let sys_steps = n_p * sys_tp;
-    let target_tp = plan.whole_systems(transient_tp as u64);
-    let max_p = settings.max_period as usize;
-    let keep = 2 * BLOCK + max_p;
-    let mut points: [std::collections::VecDeque<[f64; 6]>; L] =
-        std::array::from_fn(|_| std::collections::VecDeque::with_capacity(keep + 1));
-    for (l, p) in points.iter_mut().enumerate() {
-        p.push_back(lane(&g.runner.y, l));
-    }
-    let mut done_tp = 0;
-    while done_tp < target_tp {
-        g.run::<false>(sys_steps, &mut sums);
-        done_tp += sys_tp;
-        for (l, p) in points.iter_mut().enumerate() {
-            p.push_back(lane(&g.runner.y, l));
-            if p.len() > keep {
-                p.pop_front();
+    let schedule = &ctx.schedule;
+    loop {
+        // Decisions at chunk ends, as the scalar path takes them.
+        for l in 0..L {
+            // A finished or padding lane may diverge riding along: ignored.
+            if let Some(e) = g.failed[l].take() {
+                if !matches!(stages[l], Stage::Done) {
+                    out[slots[l]] = Some(Err(e));
+                    stages[l] = Stage::Done;
+                }
+                continue;
             }
-        }
-    }
-    let tp_tau = 2.0 * PI / omega1;
-    let rho = (-plan.sigma * plan.sys_tp as f64 * tp_tau).exp();
-    let transients: [TransientReport; L] = std::array::from_fn(|l| {
-        let res = if done_tp > 0 {
-            residual(points[l].make_contiguous(), max_p, rho, 1).0
-        } else {
-            f64::INFINITY
-        };
-        TransientReport {
-            mode: "fixed",
-            periods: done_tp,
-            target_periods: target_tp,
-            converged: res <= settings.transient_tol,
-            residual: res.is_finite().then_some(res),
-        }
-    });
-
-    // Measurement window (periodic_window is off: the full window).
-    let measure_tp = plan.whole_systems(settings.measure_periods.max(1) as u64);
-    let ex = &table[g.runner.j];
-    for l in 0..L {
-        let y = lane(&g.runner.y, l);
-        let e = lane(ex, l);
-        let s = WindowSums::new(&sums.obs, &y, &e);
-        sums.states.set_lane(l, &s.states);
-        sums.forces.set_lane(l, &s.forces);
-        sums.dte.set_lane(l, &s.dte);
-    }
-    let mut poincare: [Vec<[f64; 6]>; L] = std::array::from_fn(|l| {
-        let mut v = Vec::with_capacity((measure_tp / sys_tp + 1) as usize);
-        v.push(lane(&g.runner.y, l));
-        v
-    });
-    for _ in 0..measure_tp / sys_tp {
-        g.run::<true>(sys_steps, &mut sums);
-        for (l, p) in poincare.iter_mut().enumerate() {
-            p.push(lane(&g.runner.y, l));
-        }
-    }
-
-    let Group {
-        runner,
-        steps,
-        mut failed,
-        ..
-    } = g;
-    for (l, poincare) in poincare.into_iter().enumerate() {
-        if !real[l] {
-            continue;
-        }
-        out[l] = Some(match failed[l].take() {
-            Some(e) => Err(e),
-            None => {
-                let end = WindowEnd {
-                    transient: transients[l],
+            let y = lane(&g.runner.y, l);
+            stages[l] = match std::mem::replace(&mut stages[l], Stage::Done) {
+                Stage::Transient { state, left } if left > 0 => Stage::Transient { state, left },
+                Stage::Transient { state, .. } if state.wants_more(schedule) => Stage::Transient {
+                    state,
+                    left: schedule.chunk_steps,
+                },
+                Stage::Transient { state, .. } => {
+                    // The window starts: fresh sums from this lane's state.
+                    let e = lane(&g.runner.table[g.runner.j], l);
+                    sums.set_lane(l, &WindowSums::new(&sums.obs, &y, &e));
+                    let measure_tp = state.measure_tp(schedule);
+                    let chunks = measure_tp / schedule.sys_tp();
+                    let mut poincare = Vec::with_capacity(chunks as usize + 1);
+                    poincare.push(y);
+                    Stage::Window {
+                        transient: state.report(schedule),
+                        measure_tp,
+                        poincare,
+                        chunks,
+                        left: schedule.sys_steps,
+                    }
+                }
+                Stage::Window {
+                    transient,
                     measure_tp,
-                    sums: WindowSums {
-                        states: sums.states.get_lane(l),
-                        sep: [sums.sep[0][l], sums.sep[1][l]],
-                        back: [sums.back[0][l], sums.back[1][l]],
-                        forces: sums.forces.get_lane(l),
-                        dte: sums.dte.get_lane(l),
-                    },
                     poincare,
-                    final_state: lane(&runner.y, l),
-                    steps,
-                };
-                response_of(train, omega1, phis[l], &plan, settings, end)
+                    chunks,
+                    left,
+                } if left > 0 || chunks > 1 => Stage::Window {
+                    transient,
+                    measure_tp,
+                    poincare,
+                    chunks: if left > 0 { chunks } else { chunks - 1 },
+                    left: if left > 0 { left } else { schedule.sys_steps },
+                },
+                Stage::Window {
+                    transient,
+                    measure_tp,
+                    poincare,
+                    ..
+                } => {
+                    let end = WindowEnd {
+                        transient,
+                        measure_tp,
+                        sums: sums.get_lane(l),
+                        poincare,
+                        final_state: y,
+                        steps: g.steps,
+                    };
+                    out[slots[l]] = Some(response_of(
+                        ctx.train,
+                        ctx.omega1,
+                        ctx.phis[slots[l]],
+                        &ctx.plan,
+                        ctx.settings,
+                        end,
+                    ));
+                    Stage::Done
+                }
+                Stage::Done => Stage::Done,
+            };
+        }
+        let active = stages.iter().filter(|s| !matches!(s, Stage::Done)).count();
+        if active == 0 || width(active) < L {
+            *j = g.runner.j;
+            *steps = g.steps;
+            let left: Vec<usize> = (0..L)
+                .filter(|&l| !matches!(stages[l], Stage::Done))
+                .collect();
+            return left
+                .into_iter()
+                .map(|l| {
+                    let stage = std::mem::replace(&mut stages[l], Stage::Done);
+                    let sums = matches!(stage, Stage::Window { .. }).then(|| sums.get_lane(l));
+                    Job {
+                        slot: slots[l],
+                        y: lane(&g.runner.y, l),
+                        stage,
+                        sums,
+                    }
+                })
+                .collect();
+        }
+        // Advance every lane to the nearest chunk end.
+        let m = stages
+            .iter()
+            .filter_map(|s| match s {
+                Stage::Transient { left, .. } | Stage::Window { left, .. } => Some(*left),
+                Stage::Done => None,
+            })
+            .min()
+            .expect("a lane is active");
+        if stages.iter().any(|s| matches!(s, Stage::Window { .. })) {
+            g.run::<true>(m, &mut sums);
+        } else {
+            g.run::<false>(m, &mut sums);
+        }
+        for (l, s) in stages.iter_mut().enumerate() {
+            match s {
+                Stage::Transient { state, left } => {
+                    *left -= m;
+                    if *left == 0 && g.failed[l].is_none() {
+                        state.push(schedule, &lane(&g.runner.y, l));
+                    }
+                }
+                Stage::Window { poincare, left, .. } => {
+                    *left -= m;
+                    if *left == 0 && g.failed[l].is_none() {
+                        poincare.push(lane(&g.runner.y, l));
+                    }
+                }
+                Stage::Done => {}
             }
-        });
+        }
     }
-    out.into_iter()
-        .map(|o| o.expect("every simulation has a result"))
-        .collect()
 }

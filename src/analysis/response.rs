@@ -596,6 +596,7 @@ const ROUNDING_FLOOR: f64 = 1e-12;
 /// periods earlier (the same bound holds phase by phase), so the test can
 /// decide after about one system period plus `2 BLOCK` mesh periods
 /// instead of `2 BLOCK + p` system periods.
+#[cfg(test)]
 pub(crate) fn residual(
     points: &[[f64; 6]],
     max_p: usize,
@@ -629,6 +630,91 @@ pub(crate) fn residual(
     best
 }
 
+/// [`residual`] kept up to date as points arrive: each new point's
+/// distance to the point one lag earlier is computed once per lag and
+/// kept for the two blocks the test reads, instead of recomputing
+/// `2 BLOCK` distances per lag over the whole window at every point. The
+/// values are the same distances in the same order, so the result is
+/// bit-identical to [`residual`] over the last `2 BLOCK + max_p stride`
+/// points (asserted by a unit test).
+pub(crate) struct ResidualTracker {
+    max_p: usize,
+    stride: usize,
+    rho: f64,
+    /// Ring of the newest `cap` points.
+    points: Vec<[f64; 6]>,
+    cap: usize,
+    /// Points pushed so far.
+    total: usize,
+    /// Per lag `p`: ring of the newest `2 BLOCK` distances, indexed by the
+    /// newer point's count modulo `2 BLOCK`.
+    dist: Vec<[f64; 2 * BLOCK]>,
+}
+
+impl ResidualTracker {
+    /// An empty tracker for periods up to `max_p`, `stride` points per
+    /// system period and contraction `rho_per_sys` per system period.
+    pub(crate) fn new(max_p: usize, rho_per_sys: f64, stride: usize) -> Self {
+        let cap = 2 * BLOCK + max_p * stride + 1;
+        ResidualTracker {
+            max_p,
+            stride,
+            rho: rho_per_sys,
+            points: Vec::with_capacity(cap),
+            cap,
+            total: 0,
+            dist: vec![[0.0; 2 * BLOCK]; max_p],
+        }
+    }
+
+    /// Add the newest point.
+    pub(crate) fn push(&mut self, y: &[f64; 6]) {
+        let k = self.total;
+        for p in 1..=self.max_p {
+            let lag = p * self.stride;
+            if k < lag {
+                break;
+            }
+            let old = &self.points[(k - lag) % self.cap];
+            self.dist[p - 1][k % (2 * BLOCK)] = rel_dist(y, old);
+        }
+        if self.points.len() < self.cap {
+            self.points.push(*y);
+        } else {
+            self.points[k % self.cap] = *y;
+        }
+        self.total += 1;
+    }
+
+    /// [`residual`] of the points so far.
+    pub(crate) fn residual(&self) -> (f64, usize) {
+        let n = self.total;
+        let mut best = (f64::INFINITY, 0);
+        for p in 1..=self.max_p {
+            let lag = p * self.stride;
+            if n < 2 * BLOCK + lag {
+                break;
+            }
+            let d = &self.dist[p - 1];
+            let block = |end: usize| {
+                (end - BLOCK..end)
+                    .map(|k| d[k % (2 * BLOCK)])
+                    .fold(0.0, f64::max)
+            };
+            let recent = block(n);
+            let older = block(n - BLOCK);
+            let rho = self.rho.powi(p as i32);
+            if (recent <= 0.999 * older || recent <= ROUNDING_FLOOR) && rho < 1.0 {
+                let r = recent / (1.0 - rho);
+                if r < best.0 {
+                    best = (r, p);
+                }
+            }
+        }
+        best
+    }
+}
+
 /// Period label from the Poincare points of the window.
 fn period_of(points: &[[f64; 6]], tol: f64, max_p: u32) -> Period {
     let n = points.len();
@@ -655,6 +741,188 @@ static RK4_STEPS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::n
 /// against its estimate).
 pub fn rk4_steps_taken() -> u64 {
     RK4_STEPS.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// Transient and window lengths of one run at one speed, shared by
+/// [`simulate`] and the lane path so both follow exactly the same rules.
+///
+/// Fixed transients run exactly their length, rounded up to whole system
+/// periods. The automatic one runs to the linear estimate
+/// `ln(1/tol)/sigma`, stops earlier once the Poincare points have
+/// converged, and past the estimate keeps going (up to the cap) only while
+/// they still contract towards convergence.
+pub(crate) struct Schedule {
+    auto: bool,
+    target_tp: u64,
+    cap_tp: u64,
+    sys_tp: u64,
+    /// Poincare points per system period in the convergence test.
+    stride: usize,
+    /// Steps of one transient chunk (one Poincare point).
+    pub(crate) chunk_steps: u64,
+    chunk_tp: u64,
+    /// Steps of one system period (one window chunk).
+    pub(crate) sys_steps: u64,
+    max_p: usize,
+    rho: f64,
+    tol: f64,
+    full_tp: u64,
+    periodic_window: bool,
+}
+
+impl Schedule {
+    /// `Tp` per system period.
+    pub(crate) fn sys_tp(&self) -> u64 {
+        self.sys_tp
+    }
+
+    pub(crate) fn new(plan: &Plan, settings: &SimSettings, omega1: f64) -> Self {
+        let n_p = plan.n_p as u64;
+        let tp_tau = 2.0 * PI / omega1;
+        let rho = (-plan.sigma * plan.sys_tp as f64 * tp_tau).exp();
+        let max_p = settings.max_period as usize;
+        let (auto, target_tp, cap_tp) = match settings.transient {
+            Transient::Fixed(n) => {
+                let n = plan.whole_systems(n as u64);
+                (false, n, n)
+            }
+            Transient::Auto => {
+                let cap = plan.whole_systems(settings.transient_cap_periods as u64);
+                let need = if plan.sigma > 0.0 {
+                    ((1.0 / settings.transient_tol).ln() / plan.sigma / tp_tau).ceil()
+                } else {
+                    f64::INFINITY
+                };
+                let need = if need < cap as f64 {
+                    plan.whole_systems(need as u64)
+                } else {
+                    cap
+                };
+                (true, need.min(cap), cap)
+            }
+        };
+        // With `periodic_window` (the advisor's objective) and long system
+        // periods (at least 2 BLOCK mesh periods, where the per-system-period
+        // test would need 2 BLOCK + 1 system periods at least), test
+        // convergence on one point per mesh period, compared with the same
+        // phase a system period earlier; the transient still ends on a
+        // whole system period, so the window and the final state keep their
+        // phase.
+        let stride = if settings.periodic_window && auto && plan.sys_tp >= 3 {
+            plan.sys_tp as usize
+        } else {
+            1
+        };
+        let sys_steps = n_p * plan.sys_tp as u64;
+        let (chunk_steps, chunk_tp) = if stride > 1 {
+            (n_p, 1)
+        } else {
+            (sys_steps, plan.sys_tp as u64)
+        };
+        Schedule {
+            auto,
+            target_tp,
+            cap_tp,
+            sys_tp: plan.sys_tp as u64,
+            stride,
+            chunk_steps,
+            chunk_tp,
+            sys_steps,
+            max_p,
+            rho,
+            tol: settings.transient_tol,
+            full_tp: plan.whole_systems(settings.measure_periods.max(1) as u64),
+            periodic_window: settings.periodic_window,
+        }
+    }
+}
+
+/// The transient of one run: its Poincare points and convergence estimate.
+pub(crate) struct TransientState {
+    points: ResidualTracker,
+    res: f64,
+    res_p: usize,
+    done_tp: u64,
+}
+
+impl TransientState {
+    /// A transient starting from `y0`.
+    pub(crate) fn new(s: &Schedule, y0: &[f64; 6]) -> Self {
+        let mut points = ResidualTracker::new(s.max_p, s.rho, s.stride);
+        points.push(y0);
+        TransientState {
+            points,
+            res: f64::INFINITY,
+            res_p: 0,
+            done_tp: 0,
+        }
+    }
+
+    /// Whether another chunk of [`Schedule::chunk_steps`] is to be run.
+    pub(crate) fn wants_more(&self, s: &Schedule) -> bool {
+        if self.done_tp >= s.cap_tp {
+            return false;
+        }
+        let whole = self.done_tp.is_multiple_of(s.sys_tp);
+        if whole && self.done_tp >= s.target_tp && !self.res.is_finite() {
+            return false;
+        }
+        !(whole && s.auto && self.res <= s.tol)
+    }
+
+    /// Record the state `y` at the end of a chunk. A fixed transient never
+    /// stops on its residual, so only its final residual is evaluated.
+    pub(crate) fn push(&mut self, s: &Schedule, y: &[f64; 6]) {
+        self.done_tp += s.chunk_tp;
+        self.points.push(y);
+        if s.auto || self.done_tp >= s.cap_tp {
+            (self.res, self.res_p) = self.points.residual();
+        }
+    }
+
+    /// The report of the finished transient.
+    pub(crate) fn report(&self, s: &Schedule) -> TransientReport {
+        TransientReport {
+            mode: if s.auto { "auto" } else { "fixed" },
+            periods: self.done_tp,
+            target_periods: s.target_tp,
+            converged: self.res <= s.tol,
+            residual: self.res.is_finite().then_some(self.res),
+        }
+    }
+
+    /// Window length in `Tp` after the finished transient: the full
+    /// window, or with [`SimSettings::periodic_window`] on a converged
+    /// orbit the fewest whole orbits covering [`PERIODIC_WINDOW_MIN_TP`].
+    pub(crate) fn measure_tp(&self, s: &Schedule) -> u64 {
+        if s.periodic_window && self.res <= s.tol && self.res_p > 0 {
+            let orbit = self.res_p as u64 * s.sys_tp;
+            (PERIODIC_WINDOW_MIN_TP.div_ceil(orbit) * orbit).min(s.full_tp.max(orbit))
+        } else {
+            s.full_tp
+        }
+    }
+}
+
+/// The step plan and the excitation table that [`simulate`] integrates at
+/// `(omega1, phi2)` (one [`Excitation`] row per half step over one system
+/// period, row `2 k` at step `k`), for baselines outside the crate such as
+/// the plain C loop of `benches/c/`.
+///
+/// # Errors
+/// As [`simulate`]: `phi2` outside `[0, 1)`, an invalid `omega1` or step.
+pub fn run_table(
+    train: &GearTrain,
+    omega1: f64,
+    phi2: f64,
+    settings: &SimSettings,
+) -> Result<(Plan, Vec<Excitation>)> {
+    if !(phi2.is_finite() && (0.0..1.0).contains(&phi2)) {
+        return Err(Error::invalid("phi2", phi2, "a number in [0, 1)"));
+    }
+    let plan = Plan::new(train, omega1, settings)?;
+    let table = excitation_table(train, omega1, phi2, &plan);
+    Ok((plan, table))
 }
 
 /// Simulate `train` at `(omega1, phi2)` from state `y0` (tau = 0) and return
@@ -685,88 +953,18 @@ pub fn simulate(
         y: *y0,
     };
 
-    // Transient, one system period at a time, with Poincare points.
-    let tp_tau = 2.0 * PI / omega1;
-    let rho = (-plan.sigma * plan.sys_tp as f64 * tp_tau).exp();
-    let max_p = settings.max_period as usize;
-    // Auto: run to the linear estimate `ln(1/tol)/sigma`; stop earlier once
-    // the Poincare points have converged; past the estimate keep going (up
-    // to the cap) only while they still contract towards convergence.
-    let (mode, target_tp, cap_tp) = match settings.transient {
-        Transient::Fixed(n) => {
-            let n = plan.whole_systems(n as u64);
-            ("fixed", n, n)
-        }
-        Transient::Auto => {
-            let cap = plan.whole_systems(settings.transient_cap_periods as u64);
-            let need = if plan.sigma > 0.0 {
-                ((1.0 / settings.transient_tol).ln() / plan.sigma / tp_tau).ceil()
-            } else {
-                f64::INFINITY
-            };
-            let need = if need < cap as f64 {
-                plan.whole_systems(need as u64)
-            } else {
-                cap
-            };
-            ("auto", need.min(cap), cap)
-        }
-    };
-    // With `periodic_window` (the advisor's objective) and long system
-    // periods (at least 2 BLOCK mesh periods, where the per-system-period
-    // test would need 2 BLOCK + 1 system periods at least), test
-    // convergence on one point per mesh period, compared with
-    // the same phase a system period earlier; the transient still ends on a
-    // whole system period, so the window and the final state keep their
-    // phase.
-    let stride = if settings.periodic_window && mode == "auto" && plan.sys_tp >= 3 {
-        plan.sys_tp as usize
-    } else {
-        1
-    };
-    let (chunk_steps, chunk_tp) = if stride > 1 {
-        (n_p, 1)
-    } else {
-        (sys_steps, plan.sys_tp as u64)
-    };
-    let keep = 2 * BLOCK + max_p * stride;
-    let mut points = std::collections::VecDeque::with_capacity(keep + 1);
-    points.push_back(r.y);
-    let mut res = f64::INFINITY;
-    let mut res_p = 0;
-    let mut done_tp = 0;
-    while done_tp < cap_tp {
-        let whole = done_tp % plan.sys_tp as u64 == 0;
-        if whole && done_tp >= target_tp && !res.is_finite() {
-            break;
-        }
-        if whole && mode == "auto" && res <= settings.transient_tol {
-            break;
-        }
-        r.run(chunk_steps, n_p, |_, _| {})?;
-        done_tp += chunk_tp;
-        points.push_back(r.y);
-        if points.len() > keep {
-            points.pop_front();
-        }
-        (res, res_p) = residual(points.make_contiguous(), max_p, rho, stride);
+    // Transient, one chunk (a system period, or a mesh period with a
+    // stride) at a time, with Poincare points.
+    let schedule = Schedule::new(&plan, settings, omega1);
+    let mut tr = TransientState::new(&schedule, &r.y);
+    while tr.wants_more(&schedule) {
+        r.run(schedule.chunk_steps, n_p, |_, _| {})?;
+        tr.push(&schedule, &r.y);
     }
-    let transient = TransientReport {
-        mode,
-        periods: done_tp,
-        target_periods: target_tp,
-        converged: res <= settings.transient_tol,
-        residual: res.is_finite().then_some(res),
-    };
+    let transient = tr.report(&schedule);
+    let measure_tp = tr.measure_tp(&schedule);
 
     // Measurement window.
-    let full_tp = plan.whole_systems(settings.measure_periods.max(1) as u64);
-    let measure_tp = if settings.periodic_window && transient.converged && res_p > 0 {
-        let orbit = res_p as u64 * plan.sys_tp as u64;
-        (PERIODIC_WINDOW_MIN_TP.div_ceil(orbit) * orbit).min(full_tp.max(orbit))
-    } else {
-        full_tp
-    };
     let obs = Observables::new(train, omega1);
     let mut sums = WindowSums::new(&obs, &r.y, &table[r.j]);
     let b = obs.backlash;
@@ -1095,6 +1293,52 @@ mod tests {
                 assert!((c - direct).abs() < 1e-13, "m {m} k {k}: {c} vs {direct}");
             }
         }
+    }
+
+    #[test]
+    fn the_tracker_equals_the_residual_of_the_window() {
+        // Oscillating, contracting, growing and stalling sequences, with
+        // NaN, for strides 1 and 3 and periods 1 to 8.
+        let mut x = 0.37_f64;
+        let mut next = || {
+            x = (x * 3.9 * (1.0 - x)).clamp(1e-9, 1.0 - 1e-9);
+            x
+        };
+        let mut finite = 0;
+        for (stride, max_p) in [(1, 8), (3, 8), (1, 1), (5, 3)] {
+            let keep = 2 * BLOCK + max_p * stride;
+            let mut t = ResidualTracker::new(max_p, 0.7, stride);
+            let mut window = std::collections::VecDeque::new();
+            for k in 0..200 {
+                let scale = if k < 80 {
+                    0.9f64.powi(k)
+                } else {
+                    1e-3 * k as f64
+                };
+                let mut y = [0.0; 6];
+                for (i, v) in y.iter_mut().enumerate() {
+                    *v = 1.0 + scale * (next() - 0.5) * (i + 1) as f64;
+                }
+                if k == 150 {
+                    y[2] = f64::NAN;
+                }
+                t.push(&y);
+                window.push_back(y);
+                if window.len() > keep {
+                    window.pop_front();
+                }
+                let want = residual(window.make_contiguous(), max_p, 0.7, stride);
+                let got = t.residual();
+                finite += usize::from(got.0.is_finite());
+                assert_eq!(
+                    (got.0.to_bits(), got.1),
+                    (want.0.to_bits(), want.1),
+                    "k {k} stride {stride}"
+                );
+            }
+        }
+        // Both outcomes occur (else the comparison shows little).
+        assert!(finite > 50 && finite < 700, "{finite} finite of 800");
     }
 
     #[test]

@@ -211,8 +211,12 @@ fn sweep_with(
 ) -> Result<Vec<SweepPoint>> {
     check_values("omega1", omegas)?;
     check_values("phi2", phis)?;
-    if mode == Sweep::Independent && use_lanes && lanes::applies(settings) {
-        return independent_lanes(train, omegas, phis, settings, y0, progress);
+    if use_lanes {
+        return if mode == Sweep::Independent {
+            independent_lanes(train, omegas, phis, settings, y0, progress)
+        } else {
+            continuation_lanes(train, omegas, phis, mode, settings, y0, progress)
+        };
     }
     if mode == Sweep::Independent {
         // Every point is independent: parallelise over points, not lines.
@@ -258,7 +262,8 @@ fn independent_lanes(
     progress: Progress,
 ) -> Result<Vec<SweepPoint>> {
     let isa = Isa::detect();
-    let sizes = lanes::group_sizes(phis.len(), isa);
+    let threads = rayon::current_num_threads();
+    let sizes = lanes::group_sizes(phis.len(), isa, threads.div_ceil(omegas.len()));
     // (speed index, first phasing index, phasing count)
     let groups: Vec<(usize, usize, usize)> = (0..omegas.len())
         .flat_map(|i| {
@@ -298,6 +303,75 @@ fn independent_lanes(
             Ok(SweepPoint::new(&r, Direction::Independent))
         })
         .collect()
+}
+
+/// The continuation lines of [`sweep`] in lanes: the phasings in groups of
+/// [`lanes::group_sizes`] walk the speed sequence together (rayon over the
+/// groups), each lane starting every speed from its own previous final
+/// state. A phasing whose point fails leaves its group (its line ends there,
+/// as the scalar line does); the first failing phasing in input order is
+/// the error.
+fn continuation_lanes(
+    train: &GearTrain,
+    omegas: &[f64],
+    phis: &[f64],
+    mode: Sweep,
+    settings: &SimSettings,
+    y0: &[f64; 6],
+    progress: Progress,
+) -> Result<Vec<SweepPoint>> {
+    let isa = Isa::detect();
+    let sizes = lanes::group_sizes(phis.len(), isa, rayon::current_num_threads());
+    let starts: Vec<usize> = sizes
+        .iter()
+        .scan(0, |s, &n| {
+            let k = *s;
+            *s += n;
+            Some(k)
+        })
+        .collect();
+    let per_group: Vec<Vec<Result<Vec<SweepPoint>>>> = starts
+        .par_iter()
+        .zip(&sizes)
+        .map(|(&first, &n)| {
+            let group = &phis[first..first + n];
+            let mut lines: Vec<Result<Vec<SweepPoint>>> = (0..n).map(|_| Ok(Vec::new())).collect();
+            let mut state = vec![*y0; n];
+            for &d in mode.directions() {
+                let order: Vec<f64> = match d {
+                    Direction::Down => omegas.iter().rev().copied().collect(),
+                    _ => omegas.to_vec(),
+                };
+                for &w in &order {
+                    let active: Vec<usize> = (0..n).filter(|&k| lines[k].is_ok()).collect();
+                    if active.is_empty() {
+                        break;
+                    }
+                    let ps: Vec<f64> = active.iter().map(|&k| group[k]).collect();
+                    let ys: Vec<[f64; 6]> = active.iter().map(|&k| state[k]).collect();
+                    let rs = lanes::simulate_group(train, w, &ps, settings, &ys, isa)?;
+                    for (&k, r) in active.iter().zip(rs) {
+                        match r {
+                            Ok(r) => {
+                                state[k] = r.final_state;
+                                if let Ok(v) = &mut lines[k] {
+                                    v.push(SweepPoint::new(&r, d));
+                                }
+                            }
+                            Err(e) => lines[k] = Err(e),
+                        }
+                    }
+                    progress(active.len() as u64);
+                }
+            }
+            Ok(lines)
+        })
+        .collect::<Result<_>>()?;
+    let mut out = Vec::with_capacity(phis.len() * omegas.len() * mode.directions().len());
+    for line in per_group.into_iter().flatten() {
+        out.extend(line?);
+    }
+    Ok(out)
 }
 
 /// Best and worst phasing at one speed, per measure.

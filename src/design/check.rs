@@ -530,11 +530,24 @@ pub fn check_design_with(
     for &phi in &reachable {
         jobs.push((&objective, train, phi));
     }
-    use rayon::prelude::*;
-    let job_evals: Vec<BandEval> = jobs
-        .par_iter()
-        .map(|(obj, t, phi)| obj.eval(t, *phi, y0, progress))
-        .collect::<Result<_>>()?;
+    // The phasings of one objective and train run together in lanes.
+    let mut job_evals: Vec<Option<BandEval>> = vec![None; jobs.len()];
+    let mut pending: Vec<usize> = (0..jobs.len()).collect();
+    while let Some(&first) = pending.first() {
+        let (obj, t, _) = jobs[first];
+        let (same, rest): (Vec<usize>, Vec<usize>) = pending
+            .iter()
+            .partition(|&&k| std::ptr::eq(jobs[k].0, obj) && std::ptr::eq(jobs[k].1, t));
+        let phis: Vec<f64> = same.iter().map(|&k| jobs[k].2).collect();
+        for (k, e) in same.iter().zip(obj.eval_many(t, &phis, y0, progress)?) {
+            job_evals[*k] = Some(e);
+        }
+        pending = rest;
+    }
+    let job_evals: Vec<BandEval> = job_evals
+        .into_iter()
+        .map(|e| e.expect("every job is evaluated"))
+        .collect();
     let values: Vec<f64> = job_evals.iter().map(|e| e.value).collect();
     let reduction = pct(o.worst, o.best);
     let mut k = TOLERANCE_SAMPLES;

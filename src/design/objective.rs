@@ -20,7 +20,6 @@ use crate::analysis::SimSettings;
 use crate::analysis::sweep::{Direction, Progress, Sweep, SweepPoint, sweep};
 use crate::error::{Error, Result};
 use crate::model::GearTrain;
-use rayon::prelude::*;
 use serde::Serialize;
 
 /// Which sweeps the objective averages over (`[advisor] directions`).
@@ -315,40 +314,66 @@ impl BandObjective {
         y0: &[f64; 6],
         progress: Progress,
     ) -> Result<BandEval> {
-        let phi = phi2.rem_euclid(1.0);
-        let phi = if phi >= 1.0 { 0.0 } else { phi };
+        let mut e = self.eval_many(train, &[phi2], y0, progress)?;
+        Ok(e.remove(0))
+    }
+
+    /// [`BandObjective::eval`] at each of `phis`, in order: one sweep of
+    /// all phasings, whose continuation lines run side by side in SIMD
+    /// lanes (results identical to one evaluation per phasing).
+    pub fn eval_many(
+        &self,
+        train: &GearTrain,
+        phis: &[f64],
+        y0: &[f64; 6],
+        progress: Progress,
+    ) -> Result<Vec<BandEval>> {
+        let reduced: Vec<f64> = phis
+            .iter()
+            .map(|p| {
+                let phi = p.rem_euclid(1.0);
+                if phi >= 1.0 { 0.0 } else { phi }
+            })
+            .collect();
         let pts = sweep(
             train,
             &self.speeds,
-            &[phi],
+            &reduced,
             self.directions.sweep(),
             &self.settings,
             y0,
             progress,
         )?;
         let n = self.speeds.len();
-        let mut branches = Vec::new();
-        for chunk in pts.chunks(n) {
-            let dir = chunk[0].direction;
-            let mut b: Vec<BranchPoint> = chunk
-                .iter()
-                .map(|p| BranchPoint::new(p, &self.weights))
-                .collect();
-            if dir == Direction::Down {
-                b.reverse();
-            }
-            branches.push((dir, b));
-        }
-        let total: f64 = branches
+        let per_phi = pts.len() / reduced.len().max(1);
+        Ok(reduced
             .iter()
-            .flat_map(|(_, b)| b.iter().map(|p| p.value))
-            .sum();
-        let count = (branches.len() * n) as f64;
-        Ok(BandEval {
-            phi2: phi,
-            branches,
-            value: total / count,
-        })
+            .zip(pts.chunks(per_phi.max(1)))
+            .map(|(&phi, pts)| {
+                let mut branches = Vec::new();
+                for chunk in pts.chunks(n) {
+                    let dir = chunk[0].direction;
+                    let mut b: Vec<BranchPoint> = chunk
+                        .iter()
+                        .map(|p| BranchPoint::new(p, &self.weights))
+                        .collect();
+                    if dir == Direction::Down {
+                        b.reverse();
+                    }
+                    branches.push((dir, b));
+                }
+                let total: f64 = branches
+                    .iter()
+                    .flat_map(|(_, b)| b.iter().map(|p| p.value))
+                    .sum();
+                let count = (branches.len() * n) as f64;
+                BandEval {
+                    phi2: phi,
+                    branches,
+                    value: total / count,
+                }
+            })
+            .collect())
     }
 
     /// `J(phi2)`.
@@ -472,7 +497,7 @@ fn rel_change(a: f64, b: f64) -> f64 {
     }
 }
 
-/// Evaluate the phasings `phis` (in parallel) on `objective`.
+/// Evaluate the phasings `phis` (in parallel, in SIMD lanes) on `objective`.
 pub fn eval_all(
     objective: &BandObjective,
     train: &GearTrain,
@@ -480,9 +505,10 @@ pub fn eval_all(
     y0: &[f64; 6],
     progress: Progress,
 ) -> Result<Vec<BandEval>> {
-    phis.par_iter()
-        .map(|&p| objective.eval(train, p, y0, progress))
-        .collect()
+    if phis.is_empty() {
+        return Ok(Vec::new());
+    }
+    objective.eval_many(train, phis, y0, progress)
 }
 
 /// Indices of the smallest and the largest value (first on ties).
