@@ -585,3 +585,71 @@ fn lanes_of_several_trains_must_differ_only_in_the_error_amplitudes() {
     assert!(simulate_group_of(&[&t], 0.9, &[0.1, 0.2], &s, &[[0.0; 6]; 2], isa).is_err());
     assert!(simulate_group_of(&[], 0.9, &[], &s, &[], isa).is_err());
 }
+
+/// stdout of `gearopt ARGS --json --quiet` with `threads` rayon threads.
+fn json_with_threads(args: &[&str], threads: &str) -> Vec<u8> {
+    let out = assert_cmd::Command::cargo_bin("gearopt")
+        .unwrap()
+        .env("RAYON_NUM_THREADS", threads)
+        .args(args)
+        .args(["--json", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
+
+#[test]
+fn json_outputs_do_not_depend_on_the_thread_count() {
+    // The lane groups follow the thread count (at least one group per
+    // thread), so 1, 2 and 3 threads group the same runs differently.
+    for args in [
+        &[
+            "sweep",
+            "--omega1",
+            "0.6:0.9:0.05",
+            "--phi2",
+            "0:0.45:0.05",
+            "--direction",
+            "both",
+            "--transient-periods",
+            "auto",
+            "--measure-periods",
+            "20",
+        ][..],
+        &[
+            "sweep",
+            "--omega1",
+            "0.8",
+            "--phi2",
+            "0:0.2:0.05",
+            "--transient-periods",
+            "auto",
+        ],
+        &[
+            "bifurcation",
+            "--param",
+            "phi2",
+            "--range",
+            "0:0.45:0.05",
+            "--omega1",
+            "1.0",
+            "--points",
+            "8",
+        ],
+        &["decline", "--omega1", "0.7:0.9:0.1", "--phi2-points", "7"],
+    ] {
+        let one = json_with_threads(args, "1");
+        assert!(one.len() > 100, "{args:?}");
+        for threads in ["2", "3"] {
+            assert!(
+                one == json_with_threads(args, threads),
+                "{args:?} {threads} threads"
+            );
+        }
+    }
+}
