@@ -14,6 +14,7 @@ pub mod error;
 pub mod geometry;
 pub mod input;
 pub mod model;
+pub mod orbits;
 pub mod phasing;
 pub mod plausibility;
 pub mod rating;

@@ -1,0 +1,616 @@
+//! Pseudo-arclength continuation of a branch of periodic orbits in one
+//! parameter `p`, with step-size control, fold, period-doubling and
+//! Neimark-Sacker points located on the branch.
+//!
+//! Unknowns `x = (X, p)`: the segment start states `X` of (single or
+//! multiple) shooting and the parameter. With `G(X, p)` the shooting
+//! mismatch, a branch is the curve `G = 0`. From a point `x_a` with unit
+//! tangent `t_a` (`[G_X G_p] t_a = 0`), the predictor is `x_a + ds t_a` and
+//! the corrector solves by Newton
+//!
+//! ```text
+//! G(X, p) = 0,    <t_a, x - x_a> = ds
+//! ```
+//!
+//! whose bordered Jacobian `[G_X G_p; t_a^T]` stays regular at a fold (where
+//! `G_X` alone is singular), so the branch is followed around the fold into
+//! the unstable part and out again. `G_X` comes from the variational
+//! equations, `G_p` from a central difference of the period map in `p`.
+//! The inner product weights each state component by `1/m` (m segments),
+//! so `ds` means the same for single and multiple shooting.
+//!
+//! **Step control.** The step grows by 1.5 after a corrector that needed at
+//! most 2 iterations, shrinks by 0.6 after one that needed 5 or more, is
+//! halved after a failed corrector or a tangent that turned by more than
+//! `max_turn`, and stays in `[ds_min, ds_max]`; below `ds_min` the branch
+//! ends (reported, not an error).
+//!
+//! **Special points.** Between two accepted points a fold is a sign change
+//! of the tangent's `p` component, a period doubling a sign change of
+//! `det(M + I)`, a Neimark-Sacker crossing a sign change of `|mu| - 1` of
+//! the complex multiplier nearest the unit circle. Each is located by
+//! Illinois regula falsi on the arclength `s` (every trial point corrected
+//! onto the branch), to `|Delta s| <= 1e-10` relative to the step, which
+//! puts a fold's `p` within `O(Delta s^2)` of the turning point.
+
+use super::floquet::{Crossing, is_stable, multipliers, ns_test, pd_test};
+use super::flow::{Family, Flow, Mat};
+use super::shooting::{
+    self, Eval, GROWTH_LIMIT, Method, ShootingSettings, evaluate, flatten, growth, segment_states,
+};
+use nalgebra::{Complex, DMatrix, DVector};
+use serde::Serialize;
+
+/// Settings of a continuation run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ContinuationSettings {
+    /// Shooting tolerance, method and orbit period (in forcing periods).
+    pub shooting: ShootingSettings,
+    /// First step (weighted arclength).
+    pub ds_init: f64,
+    /// Smallest step; below it the branch ends.
+    pub ds_min: f64,
+    /// Largest step.
+    pub ds_max: f64,
+    /// Largest turn of the tangent between two points (radians).
+    pub max_turn: f64,
+    /// Most points on the branch (the start included).
+    pub max_points: usize,
+    /// Most Newton iterations of one corrector.
+    pub max_corrector_iter: usize,
+    /// Relative step of the central difference in `p`.
+    pub fd_rel: f64,
+}
+
+impl Default for ContinuationSettings {
+    fn default() -> Self {
+        ContinuationSettings {
+            shooting: ShootingSettings::default(),
+            ds_init: 0.01,
+            ds_min: 1e-9,
+            ds_max: 0.1,
+            max_turn: 0.15,
+            max_points: 2000,
+            max_corrector_iter: 8,
+            fd_rel: 2e-6,
+        }
+    }
+}
+
+/// One orbit on a branch.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BranchPoint<const N: usize> {
+    /// Continuation parameter (`Omega1` for the gear train).
+    pub param: f64,
+    /// State at the start of the forcing period (excitation phase 0).
+    #[serde(skip)]
+    pub y0: [f64; N],
+    /// Floquet multipliers, by decreasing modulus ([`multipliers`]).
+    #[serde(skip)]
+    pub multipliers: Vec<Complex<f64>>,
+    /// `max |mu| < 1`.
+    pub stable: bool,
+    /// RMS of every state over the orbit (states after each RK4 step).
+    #[serde(skip)]
+    pub rms: [f64; N],
+    /// Mean of every state over the orbit.
+    #[serde(skip)]
+    pub mean: [f64; N],
+    /// Half the peak-to-peak range of every state over the orbit.
+    #[serde(skip)]
+    pub amplitude: [f64; N],
+    /// Relative shooting mismatch at the solution.
+    pub residual: f64,
+    /// `dp/ds`, the parameter component of the unit tangent.
+    pub tangent_param: f64,
+    /// Shooting segments used (1 = single shooting).
+    pub segments: usize,
+}
+
+/// A located special point: a change of stability along the branch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpecialPoint<const N: usize> {
+    /// Fold, period doubling or Neimark-Sacker.
+    pub kind: Crossing,
+    /// Index of the branch point just before it.
+    pub after: usize,
+    /// The orbit at the special point.
+    pub point: BranchPoint<N>,
+}
+
+/// Why a branch ended.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "reason")]
+pub enum BranchEnd {
+    /// The branch left the parameter range (its last point lies on the bound).
+    Range,
+    /// The point limit was reached.
+    MaxPoints,
+    /// The corrector failed down to the smallest step at this parameter.
+    StepTooSmall {
+        /// Parameter of the last point.
+        param: f64,
+    },
+    /// No periodic orbit was found at the start.
+    NoStartOrbit {
+        /// Relative mismatch reached.
+        residual: f64,
+    },
+}
+
+/// A branch of periodic orbits in branch order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Branch<const N: usize> {
+    /// The orbits, in branch order.
+    pub points: Vec<BranchPoint<N>>,
+    /// The special points, in branch order.
+    pub special: Vec<SpecialPoint<N>>,
+    /// Why it ended.
+    pub end: BranchEnd,
+    /// RK4 steps integrated with the variational equations.
+    pub variational_steps: u64,
+    /// RK4 steps integrated for the state only (parameter differences).
+    pub state_steps: u64,
+}
+
+/// A converged point of the extended system, with what the next step needs.
+#[derive(Clone)]
+struct Node<const N: usize> {
+    xs: Vec<[f64; N]>,
+    p: f64,
+    eval: Eval<N>,
+    tangent: DVector<f64>,
+    iterations: usize,
+}
+
+struct Runner<'a, const N: usize, Fam: Family<N>> {
+    family: &'a Fam,
+    settings: ContinuationSettings,
+    /// RK4 steps of one orbit.
+    steps: usize,
+    var_steps: u64,
+    state_steps: u64,
+}
+
+impl<const N: usize, Fam: Family<N>> Runner<'_, N, Fam> {
+    /// Weights of the inner product for `m` segments.
+    fn weighted(&self, v: &DVector<f64>) -> DVector<f64> {
+        let n = v.len() - 1;
+        let m = (n / N).max(1) as f64;
+        let mut w = v.clone();
+        for i in 0..n {
+            w[i] /= m;
+        }
+        w
+    }
+
+    fn dot(&self, a: &DVector<f64>, b: &DVector<f64>) -> f64 {
+        self.weighted(a).dot(b)
+    }
+
+    fn to_vector(xs: &[[f64; N]], p: f64) -> DVector<f64> {
+        let mut v = flatten(xs).resize_vertically(N * xs.len() + 1, 0.0);
+        v[N * xs.len()] = p;
+        v
+    }
+
+    fn from_vector(v: &DVector<f64>) -> (Vec<[f64; N]>, f64) {
+        let m = (v.len() - 1) / N;
+        let xs = (0..m)
+            .map(|i| std::array::from_fn(|k| v[N * i + k]))
+            .collect();
+        (xs, v[N * m])
+    }
+
+    /// Mismatch and Jacobian `[G_X G_p]` at `(xs, p)`, `None` outside the
+    /// family's domain or for a non-finite state.
+    fn linearise(&mut self, xs: &[[f64; N]], p: f64) -> Option<(Eval<N>, DMatrix<f64>)> {
+        let flow = self.family.flow(p).ok()?;
+        let e = evaluate(&flow, xs, self.steps, true);
+        self.var_steps += self.steps as u64;
+        if !e.rel.is_finite() {
+            return None;
+        }
+        let d = self.settings.fd_rel * p.abs().max(1e-3);
+        let (fp, fm) = (self.family.flow(p + d).ok()?, self.family.flow(p - d).ok()?);
+        let (ep, em) = (
+            evaluate(&fp, xs, self.steps, false),
+            evaluate(&fm, xs, self.steps, false),
+        );
+        self.state_steps += 2 * self.steps as u64;
+        let gp = (flatten(&ep.mismatch) - flatten(&em.mismatch)) / (2.0 * d);
+        let gx = shooting::jacobian(&e);
+        let n = gx.nrows();
+        let mut j = gx.resize_horizontally(n + 1, 0.0);
+        j.set_column(n, &gp);
+        if !j.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        Some((e, j))
+    }
+
+    /// Unit tangent of `jac`, oriented by `reference` (`<reference, t> > 0`).
+    fn tangent(&self, jac: &DMatrix<f64>, reference: &DVector<f64>) -> Option<DVector<f64>> {
+        let n = jac.nrows();
+        let mut b = jac.clone().resize_vertically(n + 1, 0.0);
+        let row = self.weighted(reference);
+        for k in 0..=n {
+            b[(n, k)] = row[k];
+        }
+        let mut e = DVector::zeros(n + 1);
+        e[n] = 1.0;
+        let z = b.lu().solve(&e)?;
+        let norm = self.dot(&z, &z).sqrt();
+        (norm.is_finite() && norm > 0.0).then(|| z / norm)
+    }
+
+    /// Newton on `G = 0, <row, x> = value` from `guess`; the tangent of the
+    /// result is oriented by `reference`.
+    fn correct(
+        &mut self,
+        guess: DVector<f64>,
+        row: &DVector<f64>,
+        value: f64,
+        reference: &DVector<f64>,
+    ) -> Option<Node<N>> {
+        let mut x = guess;
+        let n = x.len() - 1;
+        for it in 0..=self.settings.max_corrector_iter {
+            let (xs, p) = Self::from_vector(&x);
+            let (e, jac) = self.linearise(&xs, p)?;
+            if e.rel <= self.settings.shooting.tol {
+                let tangent = self.tangent(&jac, reference)?;
+                return Some(Node {
+                    xs,
+                    p,
+                    eval: e,
+                    tangent,
+                    iterations: it,
+                });
+            }
+            if it == self.settings.max_corrector_iter {
+                break;
+            }
+            let mut b = jac.resize_vertically(n + 1, 0.0);
+            for k in 0..=n {
+                b[(n, k)] = row[k];
+            }
+            let mut rhs = flatten(&e.mismatch).resize_vertically(n + 1, 0.0);
+            rhs[n] = row.dot(&x) - value;
+            let dx = b.lu().solve(&(-rhs))?;
+            if !dx.iter().all(|v| v.is_finite()) {
+                return None;
+            }
+            x += dx;
+        }
+        None
+    }
+
+    /// Corrected point at arclength `sigma` from `a` along `a`'s tangent.
+    fn at_arclength(&mut self, a: &Node<N>, sigma: f64) -> Option<Node<N>> {
+        let xa = Self::to_vector(&a.xs, a.p);
+        let row = self.weighted(&a.tangent);
+        let value = row.dot(&xa) + sigma;
+        let guess = &xa + &a.tangent * sigma;
+        let t = a.tangent.clone();
+        self.correct(guess, &row, value, &t)
+    }
+
+    /// Corrected point with `p = bound`, from a linear interpolation of `a`, `b`.
+    fn at_param(&mut self, a: &Node<N>, b: &Node<N>, bound: f64) -> Option<Node<N>> {
+        let (xa, xb) = (Self::to_vector(&a.xs, a.p), Self::to_vector(&b.xs, b.p));
+        let w = ((bound - a.p) / (b.p - a.p)).clamp(0.0, 1.0);
+        let guess = &xa * (1.0 - w) + &xb * w;
+        let mut row = DVector::zeros(xa.len());
+        row[xa.len() - 1] = 1.0;
+        let t = a.tangent.clone();
+        self.correct(guess, &row, bound, &t)
+    }
+
+    /// Zero of `f` on the branch between `a` (arclength 0, value `fa`) and
+    /// arclength `sb` (value `fb`, opposite sign): Illinois regula falsi.
+    fn locate(
+        &mut self,
+        a: &Node<N>,
+        sb: f64,
+        fa: f64,
+        fb: f64,
+        f: &dyn Fn(&Node<N>) -> Option<f64>,
+    ) -> Option<Node<N>> {
+        let (mut s0, mut f0, mut s1, mut f1) = (0.0, fa, sb, fb);
+        let mut best: Option<(f64, Node<N>)> = None;
+        let mut side = 0i32;
+        for _ in 0..60 {
+            let s = (s0 * f1 - s1 * f0) / (f1 - f0);
+            let s = if s.is_finite() && s > s0.min(s1) && s < s0.max(s1) {
+                s
+            } else {
+                0.5 * (s0 + s1)
+            };
+            let node = self.at_arclength(a, s)?;
+            let fs = f(&node)?;
+            if best.as_ref().is_none_or(|(fb, _)| fs.abs() < fb.abs()) {
+                best = Some((fs, node));
+            }
+            if fs == 0.0 || (s1 - s0).abs() <= 1e-10 * sb.abs() {
+                break;
+            }
+            if fs.signum() == f0.signum() {
+                (s0, f0) = (s, fs);
+                if side == -1 {
+                    f1 *= 0.5;
+                }
+                side = -1;
+            } else {
+                (s1, f1) = (s, fs);
+                if side == 1 {
+                    f0 *= 0.5;
+                }
+                side = 1;
+            }
+            if (s1 - s0).abs() <= 1e-10 * sb.abs() {
+                break;
+            }
+        }
+        best.map(|(_, n)| n)
+    }
+
+    /// The turning point of `p` on the branch between `a` (arclength 0)
+    /// and arclength `sb`: golden-section search for the extremum of `p(s)`
+    /// to `1e-5 sb` in `s`, so `p` is within `O((1e-5 sb)^2)` of the fold.
+    /// (`p(s)` is continuous while `dp/ds` jumps slightly wherever an RK4
+    /// stage of the orbit changes contact state, so the extremum of `p`,
+    /// not a zero of `dp/ds`, defines the fold of the discrete map.)
+    fn locate_fold(&mut self, a: &Node<N>, sb: f64) -> Option<Node<N>> {
+        let sign = a.tangent[a.tangent.len() - 1].signum();
+        let r = 0.5 * (5f64.sqrt() - 1.0);
+        let (mut lo, mut hi) = (0.0, sb);
+        let (mut x1, mut x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
+        let mut n1 = self.at_arclength(a, x1)?;
+        let mut n2 = self.at_arclength(a, x2)?;
+        for _ in 0..60 {
+            if hi - lo <= 1e-5 * sb {
+                break;
+            }
+            if sign * n1.p > sign * n2.p {
+                (hi, x2, n2) = (x2, x1, n1);
+                x1 = hi - r * (hi - lo);
+                n1 = self.at_arclength(a, x1)?;
+            } else {
+                (lo, x1, n1) = (x1, x2, n2);
+                x2 = lo + r * (hi - lo);
+                n2 = self.at_arclength(a, x2)?;
+            }
+        }
+        Some(if sign * n1.p > sign * n2.p { n1 } else { n2 })
+    }
+
+    fn point(&self, node: &Node<N>) -> BranchPoint<N> {
+        let m = node.eval.monodromy();
+        let mu = multipliers(&m);
+        BranchPoint {
+            param: node.p,
+            y0: node.xs[0],
+            stable: is_stable(&mu),
+            multipliers: mu,
+            rms: node.eval.stats.rms(),
+            mean: node.eval.stats.mean(),
+            amplitude: node.eval.stats.amplitude(),
+            residual: node.eval.rel,
+            tangent_param: node.tangent[node.tangent.len() - 1],
+            segments: node.xs.len(),
+        }
+    }
+
+    /// The special points between accepted nodes `a` and `b`, located and
+    /// in branch order.
+    fn specials(&mut self, a: &Node<N>, b: &Node<N>, after: usize) -> Vec<SpecialPoint<N>> {
+        let xa = Self::to_vector(&a.xs, a.p);
+        let xb = Self::to_vector(&b.xs, b.p);
+        let sb = self.dot(&a.tangent, &(&xb - &xa));
+        let (mu_a, mu_b) = (mu_of(&a.eval), mu_of(&b.eval));
+        let mut found: Vec<(f64, Crossing, Node<N>)> = Vec::new();
+        let tp = |n: &Node<N>| n.tangent[n.tangent.len() - 1];
+        let sign_change = |x: f64, y: f64| x != 0.0 && y != 0.0 && x.signum() != y.signum();
+        // Fold: dp/ds changes sign.
+        if sign_change(tp(a), tp(b))
+            && let Some(n) = self.locate_fold(a, sb)
+        {
+            found.push((
+                self.dot(&a.tangent, &(Self::to_vector(&n.xs, n.p) - &xa)),
+                Crossing::Fold,
+                n,
+            ));
+        }
+        let (pa, pb) = (pd_test(&mu_a), pd_test(&mu_b));
+        if sign_change(pa, pb)
+            && let Some(n) = self.locate(a, sb, pa, pb, &|n| Some(pd_test(&mu_of(&n.eval))))
+        {
+            found.push((
+                self.dot(&a.tangent, &(Self::to_vector(&n.xs, n.p) - &xa)),
+                Crossing::PeriodDoubling,
+                n,
+            ));
+        }
+        if let (Some(na), Some(nb)) = (ns_test(&mu_a), ns_test(&mu_b))
+            && sign_change(na, nb)
+            && let Some(n) = self.locate(a, sb, na, nb, &|n| ns_test(&mu_of(&n.eval)))
+        {
+            found.push((
+                self.dot(&a.tangent, &(Self::to_vector(&n.xs, n.p) - &xa)),
+                Crossing::NeimarkSacker,
+                n,
+            ));
+        }
+        found.sort_by(|x, y| x.0.total_cmp(&y.0));
+        found
+            .into_iter()
+            .map(|(_, kind, n)| SpecialPoint {
+                kind,
+                after,
+                point: self.point(&n),
+            })
+            .collect()
+    }
+
+    /// Re-shoot `node` over the natural segments (Auto switching to
+    /// multiple shooting), keeping the tangent's orientation.
+    fn reshoot_multiple(&mut self, node: &Node<N>) -> Option<Node<N>> {
+        let flow = self.family.flow(node.p).ok()?;
+        let m = shooting::multiple_segments(&flow, self.settings.shooting.period.max(1));
+        if m <= 1 {
+            return None;
+        }
+        let xs = segment_states(&flow, &node.xs[0], self.steps, m);
+        self.state_steps += self.steps as u64;
+        let mut reference = DVector::zeros(N * m + 1);
+        for k in 0..N {
+            reference[k] = node.tangent[k];
+        }
+        reference[N * m] = node.tangent[node.tangent.len() - 1];
+        let guess = Self::to_vector(&xs, node.p);
+        let mut row = DVector::zeros(N * m + 1);
+        row[N * m] = 1.0;
+        self.correct(guess, &row, node.p, &reference)
+    }
+}
+
+fn mu_of<const N: usize>(e: &Eval<N>) -> Vec<Complex<f64>> {
+    multipliers(&e.monodromy())
+}
+
+/// Continue the branch of orbits of `family` through the orbit near
+/// `y_guess` at `p_range[0]`, towards increasing `p`, until it leaves
+/// `p_range` (at either end), reaches the point limit, or the step falls
+/// below `ds_min`.
+pub fn continue_branch<const N: usize, Fam: Family<N>>(
+    family: &Fam,
+    p_range: [f64; 2],
+    y_guess: &[f64; N],
+    settings: &ContinuationSettings,
+) -> crate::Result<Branch<N>> {
+    let [lo, hi] = p_range;
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(crate::Error::invalid(
+            "parameter range",
+            format!("{lo}:{hi}"),
+            "A:B with finite A < B",
+        ));
+    }
+    let flow = family.flow(lo)?;
+    let k = settings.shooting.period.max(1);
+    let mut run = Runner {
+        family,
+        settings: *settings,
+        steps: k * flow.period_steps(),
+        var_steps: 0,
+        state_steps: 0,
+    };
+    let orbit = shooting::shoot(&flow, y_guess, &settings.shooting);
+    run.var_steps += (orbit.iterations as u64 + 2) * run.steps as u64;
+    let empty = |end, run: &Runner<N, Fam>| Branch {
+        points: Vec::new(),
+        special: Vec::new(),
+        end,
+        variational_steps: run.var_steps,
+        state_steps: run.state_steps,
+    };
+    if !orbit.converged {
+        return Ok(empty(
+            BranchEnd::NoStartOrbit {
+                residual: orbit.eval.rel,
+            },
+            &run,
+        ));
+    }
+    let m0 = orbit.states.len();
+    let mut up = DVector::zeros(N * m0 + 1);
+    up[N * m0] = 1.0;
+    let guess = Runner::<N, Fam>::to_vector(&orbit.states, lo);
+    let Some(mut cur) = run.correct(guess, &up.clone(), lo, &up) else {
+        return Ok(empty(
+            BranchEnd::NoStartOrbit {
+                residual: orbit.eval.rel,
+            },
+            &run,
+        ));
+    };
+    let mut points = vec![run.point(&cur)];
+    let mut special = Vec::new();
+    let mut ds = settings.ds_init.clamp(settings.ds_min, settings.ds_max);
+    let cos_turn = settings.max_turn.cos();
+    let end = loop {
+        if points.len() >= settings.max_points {
+            break BranchEnd::MaxPoints;
+        }
+        let Some(next) = run.at_arclength(&cur, ds) else {
+            ds *= 0.5;
+            if ds < settings.ds_min {
+                break BranchEnd::StepTooSmall { param: cur.p };
+            }
+            continue;
+        };
+        if run.dot(&cur.tangent, &next.tangent) < cos_turn && ds > 2.0 * settings.ds_min {
+            ds *= 0.5;
+            continue;
+        }
+        let out = next.p > hi || next.p < lo;
+        let next = if out {
+            let bound = if next.p > hi { hi } else { lo };
+            match run.at_param(&cur, &next, bound) {
+                Some(b) => b,
+                None => {
+                    ds *= 0.5;
+                    if ds < settings.ds_min {
+                        break BranchEnd::StepTooSmall { param: cur.p };
+                    }
+                    continue;
+                }
+            }
+        } else {
+            next
+        };
+        let found = run.specials(&cur, &next, points.len() - 1);
+        special.extend(found);
+        points.push(run.point(&next));
+        if out {
+            break BranchEnd::Range;
+        }
+        ds = if next.iterations <= 2 {
+            ds * 1.5
+        } else if next.iterations >= 5 {
+            ds * 0.6
+        } else {
+            ds
+        }
+        .clamp(settings.ds_min, settings.ds_max);
+        cur = next;
+        if settings.shooting.method == Method::Auto
+            && cur.xs.len() == 1
+            && growth(&cur.eval.monodromy()) > GROWTH_LIMIT
+            && let Some(multi) = run.reshoot_multiple(&cur)
+        {
+            cur = multi;
+        }
+    };
+    Ok(Branch {
+        points,
+        special,
+        end,
+        variational_steps: run.var_steps,
+        state_steps: run.state_steps,
+    })
+}
+
+/// Monodromy matrix of a branch point's orbit is not kept; this helper
+/// recomputes the orbit's monodromy at `p` from `y0` (single shooting).
+pub fn monodromy_at<const N: usize, Fam: Family<N>>(
+    family: &Fam,
+    p: f64,
+    y0: &[f64; N],
+    period: usize,
+) -> crate::Result<Mat<N>> {
+    let flow = family.flow(p)?;
+    let e = evaluate(&flow, &[*y0], period.max(1) * flow.period_steps(), true);
+    Ok(e.monodromy())
+}

@@ -1,0 +1,179 @@
+//! The two-stage gear train (MODEL.md section 3, paper eq. 10) as a
+//! [`Family`] in `Omega1`: the same excitation table, step and state
+//! arithmetic as [`crate::analysis::simulate`].
+
+use super::flow::{Family, Flow, Mat};
+use crate::analysis::response::{Plan, SimSettings, StepsPerPeriod, excitation_table};
+use crate::error::{Error, Result};
+use crate::model::{Coefficients, Excitation, GearTrain, derivative};
+
+/// Slope of the backlash function `f(q) = max(q - b, 0) + min(q + b, 0)`:
+/// 1 in contact (`|q| > b`), 0 inside the gap and on its corners (the
+/// branch the compare-selects of [`crate::model::backlash`] take at `|q| = b`).
+#[inline(always)]
+pub fn backlash_slope(q: f64, b: f64) -> f64 {
+    if q - b > 0.0 || q + b < 0.0 { 1.0 } else { 0.0 }
+}
+
+/// The gear train at one `(Omega1, phi2)` on the fixed RK4 grid
+/// `h = Tp / N_p`: one natural segment per mesh period `Tp`, `T_sys / Tp`
+/// segments per forcing period.
+#[derive(Debug, Clone)]
+pub struct GearFlow {
+    c: Coefficients,
+    table: Vec<Excitation>,
+    h: f64,
+    n_p: usize,
+    sys_tp: usize,
+}
+
+impl GearFlow {
+    /// The flow of `train` at `(omega1, phi2)` with exactly `n_p` steps per
+    /// `Tp`; errors name `omega1`, `phi2` or `steps_per_period` out of range.
+    pub fn new(train: &GearTrain, omega1: f64, phi2: f64, n_p: u32) -> Result<GearFlow> {
+        if !(phi2.is_finite() && (0.0..1.0).contains(&phi2)) {
+            return Err(Error::invalid("phi2", phi2, "a number in [0, 1)"));
+        }
+        let settings = SimSettings {
+            steps_per_period: StepsPerPeriod::Fixed(n_p),
+            ..SimSettings::default()
+        };
+        let plan = Plan::new(train, omega1, &settings)?;
+        Ok(GearFlow {
+            c: train.coefficients(),
+            table: excitation_table(train, omega1, phi2, &plan),
+            h: plan.h,
+            n_p: plan.n_p as usize,
+            sys_tp: plan.sys_tp as usize,
+        })
+    }
+}
+
+impl Flow<6> for GearFlow {
+    fn step(&self) -> f64 {
+        self.h
+    }
+    fn segment_steps(&self) -> usize {
+        self.n_p
+    }
+    fn segments(&self) -> usize {
+        self.sys_tp
+    }
+    #[inline(always)]
+    fn field(&self, j: usize, y: &[f64; 6]) -> [f64; 6] {
+        derivative(&self.c, y, &self.table[j % self.table.len()])
+    }
+    #[inline(always)]
+    fn jacobian(&self, j: usize, y: &[f64; 6]) -> Mat<6> {
+        let c = &self.c;
+        let ex = &self.table[j % self.table.len()];
+        let s1 = backlash_slope(y[0], c.backlash[0]);
+        let s2 = backlash_slope(y[1], c.backlash[1]);
+        #[rustfmt::skip]
+        let m = Mat::<6>::new(
+            0.0, 0.0, 0.0, 1.0, 0.0, 0.0,
+            0.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+            0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+            -ex[0] * s1, 0.0, c.k13, -c.c11, 0.0, c.c13,
+            0.0, -ex[3] * s2, c.k23, 0.0, -c.c22, c.c23,
+            ex[1] * s1, ex[4] * s2, -c.k33, c.c31, c.c32, -c.c33,
+        );
+        m
+    }
+}
+
+/// The gear train as a family in `Omega1` at fixed `phi2` and a fixed step
+/// count per mesh period (so the discrete map is smooth in `Omega1`).
+#[derive(Debug, Clone)]
+pub struct GearFamily<'a> {
+    /// The train.
+    pub train: &'a GearTrain,
+    /// Stage-2 phasing (cycles, in `[0, 1)`).
+    pub phi2: f64,
+    /// RK4 steps per mesh period `Tp`, the same at every `Omega1`.
+    pub n_p: u32,
+}
+
+impl<'a> GearFamily<'a> {
+    /// The family of `train` at `phi2` with the step count of `settings`
+    /// over `[omega_lo, omega_hi]`: a fixed count as given; `auto`
+    /// resolved at the lowest speed, where it is largest ([`Plan::new`]),
+    /// and kept over the whole range.
+    pub fn new(
+        train: &'a GearTrain,
+        phi2: f64,
+        settings: &SimSettings,
+        omega_lo: f64,
+    ) -> Result<GearFamily<'a>> {
+        let plan = Plan::new(train, omega_lo, settings)?;
+        if !(phi2.is_finite() && (0.0..1.0).contains(&phi2)) {
+            return Err(Error::invalid("phi2", phi2, "a number in [0, 1)"));
+        }
+        Ok(GearFamily {
+            train,
+            phi2,
+            n_p: plan.n_p,
+        })
+    }
+
+    /// Simulation settings with this family's fixed step count (the
+    /// brute-force integration that the orbits must agree with).
+    pub fn sim_settings(&self, base: &SimSettings) -> SimSettings {
+        SimSettings {
+            steps_per_period: StepsPerPeriod::Fixed(self.n_p),
+            ..*base
+        }
+    }
+}
+
+impl Family<6> for GearFamily<'_> {
+    type Flow = GearFlow;
+    fn flow(&self, omega1: f64) -> Result<GearFlow> {
+        GearFlow::new(self.train, omega1, self.phi2, self.n_p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::GearTrain;
+
+    #[test]
+    fn jacobian_matches_finite_differences_away_from_corners() {
+        let train = GearTrain::paper(40, 20, 0.08);
+        let f = GearFlow::new(&train, 0.8, 0.1, 200).unwrap();
+        // q1 in contact, q2 inside the gap, both away from the corners.
+        for (y, j) in [
+            ([1.7, 0.4, -0.3, 0.2, -0.1, 0.05], 7usize),
+            ([-1.5, 2.2, 0.3, -0.4, 0.1, 0.2], 333),
+        ] {
+            let jac = f.jacobian(j, &y);
+            for k in 0..6 {
+                let d = 1e-6;
+                let (mut a, mut b) = (y, y);
+                a[k] += d;
+                b[k] -= d;
+                let (fa, fb) = (f.field(j, &a), f.field(j, &b));
+                for i in 0..6 {
+                    let fd = (fa[i] - fb[i]) / (2.0 * d);
+                    assert!(
+                        (fd - jac[(i, k)]).abs() < 1e-8,
+                        "({i},{k}): {fd} vs {}",
+                        jac[(i, k)]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn slope_is_one_outside_the_gap_only() {
+        assert_eq!(backlash_slope(1.5, 1.0), 1.0);
+        assert_eq!(backlash_slope(-1.5, 1.0), 1.0);
+        assert_eq!(backlash_slope(0.3, 1.0), 0.0);
+        assert_eq!(backlash_slope(1.0, 1.0), 0.0);
+        assert_eq!(backlash_slope(-1.0, 1.0), 0.0);
+        // Consistent with the backlash function's value on either side.
+        assert_eq!(crate::model::backlash(1.0, 1.0), 0.0);
+    }
+}

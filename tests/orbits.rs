@@ -1,0 +1,579 @@
+//! Periodic orbits by shooting and continuation (issue 11): closed forms,
+//! independent references, and the paper design against brute-force sweeps.
+
+use gearopt::analysis::response::{SimSettings, StepsPerPeriod, Transient};
+use gearopt::analysis::simulate;
+use gearopt::analysis::sweep::{Direction, Sweep, sweep};
+use gearopt::model::GearTrain;
+use gearopt::orbits::floquet::unstable_counts;
+use gearopt::orbits::{
+    ContinuationSettings, Crossing, Family, Flow, GearFamily, GearFlow, Mat, Method,
+    ShootingSettings, continue_branch, multipliers, shoot,
+};
+use gearopt::stiffness::FourierShape;
+use nalgebra::Complex;
+use std::f64::consts::PI;
+
+/// `x'' + 2 zeta w x' + w^2 x + alpha x^3 = F cos(W t) + (delta_m + eps cos(W t)) x`-type
+/// test oscillators: a forced Duffing oscillator with an optional
+/// parametric term `eps cos(W t) x` (Mathieu), `n` RK4 steps per period.
+#[derive(Clone, Copy)]
+struct Osc {
+    w: f64,
+    zeta: f64,
+    alpha: f64,
+    eps: f64,
+    force: f64,
+    omega: f64,
+    n: usize,
+}
+
+impl Osc {
+    fn h(&self) -> f64 {
+        2.0 * PI / (self.omega * self.n as f64)
+    }
+    fn t(&self, j: usize) -> f64 {
+        (j % (2 * self.n)) as f64 * 0.5 * self.h()
+    }
+    fn stiffness(&self, j: usize) -> f64 {
+        self.w * self.w + self.eps * (self.omega * self.t(j)).cos()
+    }
+}
+
+impl Flow<2> for Osc {
+    fn step(&self) -> f64 {
+        self.h()
+    }
+    fn segment_steps(&self) -> usize {
+        self.n
+    }
+    fn segments(&self) -> usize {
+        1
+    }
+    fn field(&self, j: usize, y: &[f64; 2]) -> [f64; 2] {
+        let t = self.t(j);
+        [
+            y[1],
+            self.force * (self.omega * t).cos()
+                - 2.0 * self.zeta * self.w * y[1]
+                - self.stiffness(j) * y[0]
+                - self.alpha * y[0].powi(3),
+        ]
+    }
+    fn jacobian(&self, j: usize, y: &[f64; 2]) -> Mat<2> {
+        Mat::<2>::new(
+            0.0,
+            1.0,
+            -self.stiffness(j) - 3.0 * self.alpha * y[0] * y[0],
+            -2.0 * self.zeta * self.w,
+        )
+    }
+}
+
+/// The oscillator as a family in the forcing frequency.
+struct InOmega(Osc);
+
+impl Family<2> for InOmega {
+    type Flow = Osc;
+    fn flow(&self, p: f64) -> gearopt::Result<Osc> {
+        Ok(Osc { omega: p, ..self.0 })
+    }
+}
+
+fn linear(n: usize) -> Osc {
+    Osc {
+        w: 1.0,
+        zeta: 0.05,
+        alpha: 0.0,
+        eps: 0.0,
+        force: 0.7,
+        omega: 0.83,
+        n,
+    }
+}
+
+#[test]
+fn linear_oscillator_orbit_matches_the_closed_form() {
+    let o = linear(400);
+    // x = Re(X e^{i W t}), X = F / (w^2 - W^2 + 2 i zeta w W).
+    let x = Complex::new(o.force, 0.0)
+        / Complex::new(o.w * o.w - o.omega * o.omega, 2.0 * o.zeta * o.w * o.omega);
+    let exact = [x.re, -o.omega * x.im];
+    let err = |n: usize| {
+        let orbit = shoot(&linear(n), &[0.0, 0.0], &ShootingSettings::default());
+        assert!(orbit.converged, "n = {n}: {}", orbit.eval.rel);
+        assert!(orbit.eval.rel <= 1e-10);
+        // A linear map: Newton lands in one step (a second only polishes rounding).
+        assert!(orbit.iterations <= 2, "{} iterations", orbit.iterations);
+        let y = orbit.y0();
+        ((y[0] - exact[0]).powi(2) + (y[1] - exact[1]).powi(2)).sqrt() / x.norm()
+    };
+    let (e200, e400) = (err(200), err(400));
+    // RK4's global error, about N (h w)^5 / 120 per period: 1.3e-7 at 200
+    // steps, 4e-9 at 400.
+    assert!(e400 < 1e-8, "relative error {e400:e} at 400 steps");
+    // RK4's h^4: halving the step divides the error by about 16.
+    let order = (e200 / e400).log2();
+    assert!(
+        (order - 4.0).abs() < 0.2,
+        "observed order {order} ({e200:e}, {e400:e})"
+    );
+    // Multipliers of the linear system: exp(lambda T), lambda = -zeta w +- i w sqrt(1 - zeta^2).
+    // At 400 steps (RK4's error in exp(lambda h)^N is about N (h |lambda|)^5 / 120 = 4e-9).
+    let orbit = shoot(&linear(400), &[0.0, 0.0], &ShootingSettings::default());
+    let mu = multipliers(&orbit.eval.monodromy());
+    let t = 2.0 * PI / o.omega;
+    let lam = Complex::new(-o.zeta * o.w, o.w * (1.0 - o.zeta * o.zeta).sqrt());
+    let want = (lam * t).exp();
+    let got = if mu[0].im > 0.0 { mu[0] } else { mu[1] };
+    assert!((got - want).norm() < 1e-8 * want.norm(), "{got} vs {want}");
+}
+
+/// Independent reference: the 2x2 fundamental matrix of the Mathieu
+/// equation by plain RK4 at `steps` steps over one period, columns
+/// integrated separately with the equation written out here.
+fn mathieu_reference(o: &Osc, steps: usize) -> [Complex<f64>; 2] {
+    let t_end = 2.0 * PI / o.omega;
+    let h = t_end / steps as f64;
+    let f = |t: f64, y: [f64; 2]| {
+        [
+            y[1],
+            -2.0 * o.zeta * o.w * y[1] - (o.w * o.w + o.eps * (o.omega * t).cos()) * y[0],
+        ]
+    };
+    let mut cols = [[1.0, 0.0], [0.0, 1.0]];
+    for y in cols.iter_mut() {
+        for k in 0..steps {
+            let t = k as f64 * h;
+            let k1 = f(t, *y);
+            let k2 = f(
+                t + h / 2.0,
+                [y[0] + h / 2.0 * k1[0], y[1] + h / 2.0 * k1[1]],
+            );
+            let k3 = f(
+                t + h / 2.0,
+                [y[0] + h / 2.0 * k2[0], y[1] + h / 2.0 * k2[1]],
+            );
+            let k4 = f(t + h, [y[0] + h * k3[0], y[1] + h * k3[1]]);
+            for i in 0..2 {
+                y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+        }
+    }
+    // Eigenvalues of [[a, b], [c, d]] = columns (a, c), (b, d).
+    let (a, c, b, d) = (cols[0][0], cols[0][1], cols[1][0], cols[1][1]);
+    let tr = a + d;
+    let det = a * d - b * c;
+    let disc = Complex::new(tr * tr - 4.0 * det, 0.0).sqrt();
+    let mut mu = [(tr + disc) / 2.0, (tr - disc) / 2.0];
+    mu.sort_by(|x, y| y.norm().total_cmp(&x.norm()).then(y.im.total_cmp(&x.im)));
+    mu
+}
+
+#[test]
+fn mathieu_multipliers_match_an_independent_reference() {
+    // delta = w^2, eps cos(t): inside the first instability tongue near
+    // delta = 1/4 (period doubling: a real multiplier below -1), and a
+    // stable point between the tongues (a complex pair inside the circle).
+    for (w2, eps, unstable) in [(0.25, 0.3, true), (0.6, 0.3, false)] {
+        let o = Osc {
+            w: f64::sqrt(w2),
+            zeta: 0.02 / f64::sqrt(w2),
+            alpha: 0.0,
+            eps,
+            force: 0.1,
+            omega: 1.0,
+            n: 1000,
+        };
+        let orbit = shoot(&o, &[0.0, 0.0], &ShootingSettings::default());
+        assert!(orbit.converged, "{}", orbit.eval.rel);
+        let mu = multipliers(&orbit.eval.monodromy());
+        let reference = mathieu_reference(&o, 20_000);
+        for (m, r) in mu.iter().zip(&reference) {
+            assert!((m - r).norm() < 1e-8, "{mu:?} vs {reference:?}");
+        }
+        // Liouville: mu1 mu2 = exp(-2 zeta w T) = exp(-0.04 * 2 pi).
+        let prod = (mu[0] * mu[1]).re;
+        assert!(
+            (prod / (-0.04 * 2.0 * PI).exp() - 1.0).abs() < 1e-9,
+            "{prod}"
+        );
+        assert_eq!(!gearopt::orbits::is_stable(&mu), unstable, "{mu:?}");
+        if unstable {
+            assert_eq!(unstable_counts(&mu), [0, 1, 0], "{mu:?}");
+        } else {
+            assert!(mu[0].im != 0.0, "{mu:?}");
+        }
+    }
+}
+
+/// Turning points `Omega` of the first-order harmonic balance of
+/// `x'' + 2 zeta x' + x + alpha x^3 = F cos(Omega t)`:
+/// `a^2 [(1 + 3/4 alpha a^2 - Omega^2)^2 + (2 zeta Omega)^2] = F^2`, as the
+/// extrema of `Omega^2(a)` on its two roots. Returns `(Omega, a)` ascending in Omega.
+fn harmonic_balance_folds(zeta: f64, alpha: f64, force: f64) -> Vec<(f64, f64)> {
+    let roots = |a: f64| {
+        let k = 1.0 + 0.75 * alpha * a * a;
+        let d = (k - 2.0 * zeta * zeta).powi(2) - k * k + force * force / (a * a);
+        (d >= 0.0).then(|| {
+            [
+                k - 2.0 * zeta * zeta + d.sqrt(),
+                k - 2.0 * zeta * zeta - d.sqrt(),
+            ]
+        })
+    };
+    let n = 200_000;
+    let a_max = force / (2.0 * zeta) * 1.5;
+    let grid: Vec<f64> = (1..n).map(|i| a_max * i as f64 / n as f64).collect();
+    let mut folds = Vec::new();
+    for r in 0..2 {
+        let w: Vec<Option<f64>> = grid.iter().map(|&a| roots(a).map(|x| x[r])).collect();
+        for i in 1..n - 2 {
+            if let (Some(a), Some(b), Some(c)) = (w[i - 1], w[i], w[i + 1])
+                && ((b > a && b > c) || (b < a && b < c))
+            {
+                // Parabolic refinement of the extremum.
+                let den = a - 2.0 * b + c;
+                let off = 0.5 * (a - c) / den;
+                let w2 = b - 0.25 * (a - c) * off;
+                folds.push((w2.sqrt(), grid[i] + off * (grid[1] - grid[0])));
+            }
+        }
+    }
+    folds.sort_by(|x, y| x.0.total_cmp(&y.0));
+    folds
+}
+
+#[test]
+fn duffing_folds_match_the_harmonic_balance() {
+    let (zeta, alpha, force) = (0.002, 0.01, 0.008);
+    let o = Osc {
+        w: 1.0,
+        zeta,
+        alpha,
+        eps: 0.0,
+        force,
+        omega: 0.95,
+        n: 400,
+    };
+    let hb = harmonic_balance_folds(zeta, alpha, force);
+    assert_eq!(hb.len(), 2, "{hb:?}");
+    let settings = ContinuationSettings::default();
+    let b = continue_branch(&InOmega(o), [0.95, 1.06], &[0.0, 0.0], &settings).unwrap();
+    let folds: Vec<_> = b
+        .special
+        .iter()
+        .filter(|s| s.kind == Crossing::Fold)
+        .collect();
+    assert_eq!(
+        folds.len(),
+        2,
+        "{:?}",
+        b.special.iter().map(|s| s.point.param).collect::<Vec<_>>()
+    );
+    let mut found: Vec<(f64, f64)> = folds
+        .iter()
+        .map(|s| (s.point.param, s.point.amplitude[0]))
+        .collect();
+    found.sort_by(|x, y| x.0.total_cmp(&y.0));
+    for ((w, a), (w_hb, a_hb)) in found.iter().zip(&hb) {
+        // First-order harmonic balance neglects O((alpha a^2)^2) in the frequency.
+        let tol = (alpha * a_hb * a_hb).powi(2);
+        eprintln!("fold {w} (a = {a}) vs harmonic balance {w_hb} (a = {a_hb}), tol {tol:e}");
+        assert!((w - w_hb).abs() < tol, "fold {w} vs {w_hb}");
+        assert!((a / a_hb - 1.0).abs() < 0.02, "amplitude {a} vs {a_hb}");
+    }
+    // A smooth system: one multiplier at +1 at each fold, and the branch is
+    // unstable exactly between them.
+    for s in &folds {
+        let near = s
+            .point
+            .multipliers
+            .iter()
+            .map(|m| (m - 1.0).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(near < 1e-3, "{:?}", s.point.multipliers);
+    }
+    let (i0, i1) = (
+        folds[0].after.min(folds[1].after),
+        folds[0].after.max(folds[1].after),
+    );
+    for (i, p) in b.points.iter().enumerate() {
+        assert_eq!(p.stable, !(i > i0 && i <= i1), "point {i} at {}", p.param);
+    }
+}
+
+fn constant_stiffness_train() -> GearTrain {
+    let mut t = GearTrain::paper(40, 20, 0.08);
+    t.shapes = [FourierShape::constant(), FourierShape::constant()];
+    t.params.f1 = 3.0;
+    t.params.f2 = 3.0;
+    t
+}
+
+#[test]
+fn linear_limit_multipliers_are_exp_lambda_t() {
+    let train = constant_stiffness_train();
+    let omega1 = 0.8;
+    let flow = GearFlow::new(&train, omega1, 0.1, 2000).unwrap();
+    let orbit = shoot(
+        &flow,
+        &[2.0, 2.0, 0.0, 0.0, 0.0, 0.0],
+        &ShootingSettings::default(),
+    );
+    assert!(
+        orbit.converged && orbit.eval.rel <= 1e-10,
+        "{}",
+        orbit.eval.rel
+    );
+    // No backlash reached: both meshes stay in contact over the whole orbit.
+    let lo = orbit.eval.stats.lo;
+    assert!(lo[0] > 1.0 && lo[1] > 1.0, "{lo:?}");
+    let t_sys = 2.0 * 2.0 * PI / omega1;
+    let mu = multipliers(&orbit.eval.monodromy());
+    let lam = train
+        .coefficients()
+        .mean_state_matrix()
+        .complex_eigenvalues();
+    let mut used = [false; 6];
+    for l in lam.iter() {
+        let want = (l * t_sys).exp();
+        let (k, d) = mu
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| !used[*k])
+            .map(|(k, m)| (k, (m - want).norm()))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap();
+        used[k] = true;
+        assert!(
+            d <= 1e-8 * want.norm(),
+            "exp(lambda T) = {want}: nearest multiplier off by {d:e}"
+        );
+    }
+}
+
+fn paper_family(train: &GearTrain) -> (GearFamily<'_>, SimSettings) {
+    let s = SimSettings::default();
+    (GearFamily::new(train, 0.0, &s, 0.5).unwrap(), s)
+}
+
+#[test]
+fn orbit_rms_matches_a_long_simulation_at_stable_points() {
+    let train = GearTrain::paper(40, 20, 0.08);
+    let (fam, base) = paper_family(&train);
+    let sim = SimSettings {
+        transient: Transient::Auto,
+        transient_tol: 1e-12,
+        transient_cap_periods: 20_000,
+        measure_periods: 200,
+        ..fam.sim_settings(&base)
+    };
+    // 0.6: the only orbit; 0.70 high branch (reached from the orbit's start
+    // state perturbed by 1e-3), 0.70 low branch (from rest).
+    let b = continue_branch(
+        &fam,
+        [0.5, 1.0],
+        &[0.0; 6],
+        &ContinuationSettings::default(),
+    )
+    .unwrap();
+    let mut checked = 0;
+    for (w, high) in [(0.6, false), (0.70, false), (0.70, true)] {
+        let p = b
+            .points
+            .iter()
+            .filter(|p| p.stable)
+            .filter(|p| (p.param - w).abs() < 0.02)
+            .filter(|p| (p.rms[3] > 0.15) == high)
+            .min_by(|a, c| (a.param - w).abs().total_cmp(&(c.param - w).abs()))
+            .unwrap();
+        let start = if high {
+            p.y0.map(|v| v * (1.0 + 1e-3))
+        } else {
+            [0.0; 6]
+        };
+        let r = simulate(&train, p.param, 0.0, &sim, &start, None).unwrap();
+        assert!(r.transient.converged, "{:?}", r.transient);
+        let rms = r.rms.to_array();
+        for (k, got) in rms.iter().enumerate() {
+            let rel = (got - p.rms[k]).abs() / p.rms[k];
+            assert!(
+                rel < 1e-6,
+                "Omega1 {} dof {k}: {} vs {} ({rel:e})",
+                p.param,
+                got,
+                p.rms[k]
+            );
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, 3);
+}
+
+/// Where a continuation sweep jumps: the pair of neighbouring speeds with
+/// the largest relative change of RMS q1'.
+fn jump(points: &[(f64, f64)]) -> (f64, f64) {
+    let (i, _) = points
+        .windows(2)
+        .enumerate()
+        .map(|(i, w)| (i, (w[1].1 - w[0].1).abs() / w[0].1.max(w[1].1)))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap();
+    let (a, b) = (points[i].0, points[i + 1].0);
+    (a.min(b), a.max(b))
+}
+
+#[test]
+fn paper_folds_bracket_the_brute_force_jumps() {
+    let train = GearTrain::paper(40, 20, 0.08);
+    let (fam, base) = paper_family(&train);
+    let b = continue_branch(
+        &fam,
+        [0.5, 1.0],
+        &[0.0; 6],
+        &ContinuationSettings::default(),
+    )
+    .unwrap();
+    let folds: Vec<f64> = b
+        .special
+        .iter()
+        .filter(|s| s.kind == Crossing::Fold)
+        .map(|s| s.point.param)
+        .collect();
+    assert_eq!(folds.len(), 2, "{:?}", b.special);
+    let (lo, hi) = (folds[0].min(folds[1]), folds[0].max(folds[1]));
+    assert!((0.72..0.74).contains(&hi), "upper fold {hi}");
+    // Brute force at a fine step, with the orbit's step count.
+    let step = 0.001;
+    let omegas: Vec<f64> = (0..=100).map(|k| 0.66 + k as f64 * step).collect();
+    let sim = fam.sim_settings(&base);
+    let pts = sweep(
+        &train,
+        &omegas,
+        &[0.0],
+        Sweep::Both,
+        &sim,
+        &[0.0; 6],
+        &|_| {},
+    )
+    .unwrap();
+    let branch = |d: Direction| -> Vec<(f64, f64)> {
+        pts.iter()
+            .filter(|p| p.direction == d)
+            .map(|p| (p.omega1, p.rms.dq1))
+            .collect()
+    };
+    let (up, down) = (jump(&branch(Direction::Up)), jump(&branch(Direction::Down)));
+    eprintln!("folds {lo} {hi}; up-sweep jump {up:?}, down-sweep jump {down:?}");
+    assert!(up.0 < hi && hi <= up.1, "up-sweep jump {up:?} vs fold {hi}");
+    assert!(
+        down.0 <= lo && lo < down.1,
+        "down-sweep jump {down:?} vs fold {lo}"
+    );
+}
+
+#[test]
+fn shooting_methods_agree_on_an_unstable_orbit() {
+    // The middle (unstable) branch of the paper design: single and
+    // multiple shooting find the same orbit with the same multipliers.
+    let train = GearTrain::paper(40, 20, 0.08);
+    let (fam, _) = paper_family(&train);
+    let b = continue_branch(
+        &fam,
+        [0.5, 1.0],
+        &[0.0; 6],
+        &ContinuationSettings::default(),
+    )
+    .unwrap();
+    let p = b
+        .points
+        .iter()
+        .find(|p| !p.stable && p.multipliers[0].norm() > 2.0)
+        .unwrap();
+    let flow = fam.flow(p.param).unwrap();
+    let guess = p.y0.map(|v| v + 1e-4);
+    let run = |method| {
+        shoot(
+            &flow,
+            &guess,
+            &ShootingSettings {
+                method,
+                ..Default::default()
+            },
+        )
+    };
+    let (single, multiple) = (run(Method::Single), run(Method::Multiple));
+    assert!(single.converged && multiple.converged);
+    assert_eq!(single.states.len(), 1);
+    assert_eq!(multiple.states.len(), 2);
+    let (a, c) = (single.y0(), multiple.y0());
+    for k in 0..6 {
+        assert!(
+            (a[k] - c[k]).abs() < 1e-9 * a[k].abs().max(1.0),
+            "{a:?} vs {c:?}"
+        );
+        assert!(
+            (a[k] - p.y0[k]).abs() < 1e-9 * a[k].abs().max(1.0),
+            "{a:?} vs {:?}",
+            p.y0
+        );
+    }
+    let (ma, mb) = (
+        multipliers(&single.eval.monodromy()),
+        multipliers(&multiple.eval.monodromy()),
+    );
+    assert!(
+        (ma[0] - mb[0]).norm() < 1e-8 * ma[0].norm(),
+        "{ma:?} vs {mb:?}"
+    );
+    assert!(
+        ma[0].norm() > 1.0 && ma[0].im == 0.0 && ma[0].re > 0.0,
+        "{ma:?}"
+    );
+}
+
+#[test]
+fn subharmonic_period_request_finds_the_same_orbit_twice_around() {
+    // A 1T orbit is also a 2T orbit: with --period 2 its multipliers are the squares.
+    let train = GearTrain::paper(40, 20, 0.08);
+    let flow = GearFlow::new(&train, 0.6, 0.0, 200).unwrap();
+    let sim = SimSettings {
+        steps_per_period: StepsPerPeriod::Fixed(200),
+        ..SimSettings::default()
+    };
+    let r = simulate(&train, 0.6, 0.0, &sim, &[0.0; 6], None).unwrap();
+    let one = shoot(&flow, &r.final_state, &ShootingSettings::default());
+    let two = shoot(
+        &flow,
+        &r.final_state,
+        &ShootingSettings {
+            period: 2,
+            ..Default::default()
+        },
+    );
+    assert!(one.converged && two.converged);
+    let (m1, m2) = (
+        multipliers(&one.eval.monodromy()),
+        multipliers(&two.eval.monodromy()),
+    );
+    let mut used = vec![false; m2.len()];
+    for a in &m1 {
+        let (k, d) = m2
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| !used[*k])
+            .map(|(k, b)| (k, (a * a - b).norm()))
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+            .unwrap();
+        used[k] = true;
+        assert!(
+            d < 1e-9,
+            "{a} squared: nearest 2T multiplier off by {d:e} ({m2:?})"
+        );
+    }
+    // The same orbit: the 2T solve starts where the 1T orbit starts.
+    for k in 0..6 {
+        assert!((one.y0()[k] - two.y0()[k]).abs() < 1e-9 * one.y0()[k].abs().max(1.0));
+    }
+}
