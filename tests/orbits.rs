@@ -577,3 +577,179 @@ fn subharmonic_period_request_finds_the_same_orbit_twice_around() {
         assert!((one.y0()[k] - two.y0()[k]).abs() < 1e-9 * one.y0()[k].abs().max(1.0));
     }
 }
+
+#[test]
+fn paper_branch_summary_names_the_coexistence_interval() {
+    let train = GearTrain::paper(40, 20, 0.08);
+    let (fam, _) = paper_family(&train);
+    let b = continue_branch(
+        &fam,
+        [0.5, 1.0],
+        &[0.0; 6],
+        &ContinuationSettings::default(),
+    )
+    .unwrap();
+    let folds = gearopt::orbits::summary::fold_params(&b);
+    let st = gearopt::orbits::summary::stretches(&b);
+    // stable up to the upper fold, unstable back to the lower fold, stable again.
+    assert_eq!(
+        st.iter().map(|s| s.stable).collect::<Vec<_>>(),
+        [true, false, true]
+    );
+    assert_eq!((st[0].from, st[2].to), (0.5, 1.0));
+    assert_eq!((st[0].to, st[1].from), (folds[1], folds[1]));
+    assert_eq!((st[1].to, st[2].from), (folds[0], folds[0]));
+    assert_eq!(
+        gearopt::orbits::summary::coexistence(&b),
+        vec![[folds[0], folds[1]]]
+    );
+}
+
+// ---- The command line ----
+
+fn gearopt_orbits(args: &[&str]) -> std::process::Output {
+    assert_cmd::Command::cargo_bin("gearopt")
+        .unwrap()
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .arg("orbits")
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn cli_json_lists_the_branch_and_its_folds_in_branch_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let o = gearopt_orbits(&[
+        "designs/paper-40-20.toml",
+        "--omega1",
+        "0.5:1.0",
+        "--phi2",
+        "0",
+        "--no-sweep",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let points = v["points"].as_array().unwrap();
+    assert!(points.len() > 20);
+    assert_eq!(points[0]["omega1"], 0.5);
+    assert_eq!(points.last().unwrap()["omega1"], 1.0);
+    for p in points {
+        // Dimensionless design: no speed_rpm.
+        assert!(p.get("speed_rpm").is_none());
+        assert_eq!(p["multipliers"].as_array().unwrap().len(), 6);
+        assert_eq!(p["multipliers"][0].as_array().unwrap().len(), 2);
+        for k in ["q1", "q2", "q3", "dq1", "dq2", "dq3"] {
+            assert!(p["rms"][k].as_f64().unwrap() > 0.0);
+        }
+        assert!(p["stable"].is_boolean());
+    }
+    let special = v["special"].as_array().unwrap();
+    let kinds: Vec<&str> = special
+        .iter()
+        .map(|s| s["kind"].as_str().unwrap())
+        .collect();
+    assert_eq!(kinds, ["fold", "fold"]);
+    // Branch order: the upper fold (jump up on run-up) comes first.
+    let w: Vec<f64> = special
+        .iter()
+        .map(|s| s["omega1"].as_f64().unwrap())
+        .collect();
+    assert!(
+        (0.72..0.74).contains(&w[0]) && (0.66..0.70).contains(&w[1]),
+        "{w:?}"
+    );
+    // Unstable exactly between the folds, in branch order.
+    let flags: Vec<bool> = points
+        .iter()
+        .map(|p| p["stable"].as_bool().unwrap())
+        .collect();
+    let changes = flags.windows(2).filter(|x| x[0] != x[1]).count();
+    assert_eq!(changes, 2, "{flags:?}");
+    for f in [
+        "orbits.csv",
+        "orbits_special.csv",
+        "orbits.json",
+        "orbits.svg",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let csv = std::fs::read_to_string(out.join("orbits.csv")).unwrap();
+    assert_eq!(csv.lines().count(), points.len() + 1);
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("orbits.json")).unwrap()).unwrap();
+    assert_eq!(file, v);
+}
+
+#[test]
+fn cli_text_names_the_jump_speeds_and_the_coexistence_interval() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = gearopt_orbits(&[
+        "--omega1",
+        "0.5:1.0",
+        "--phi2",
+        "0",
+        "--sweep-step",
+        "0.01",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("fold             at Omega1 = 0.729057"),
+        "{text}"
+    );
+    assert!(
+        text.contains("fold             at Omega1 = 0.679502"),
+        "{text}"
+    );
+    assert!(
+        text.contains("coexisting stable orbits: between Omega1 = 0.679502 and Omega1 = 0.729057"),
+        "{text}"
+    );
+    assert!(
+        text.contains("brute-force sweep up: jump between Omega1 = 0.72 and Omega1 = 0.73"),
+        "{text}"
+    );
+    assert!(
+        text.contains("brute-force sweep down: jump between Omega1 = 0.67 and Omega1 = 0.68"),
+        "{text}"
+    );
+}
+
+#[test]
+fn cli_bad_input_is_a_usage_error_naming_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    for (args, needle) in [
+        (vec!["--omega1", "1.0:0.5"], "--omega1"),
+        (vec!["--omega1", "0.5"], "--omega1"),
+        (vec!["--omega1", "0:1"], "--omega1"),
+        (vec!["--omega1", "0.5:1", "--phi2", "1.5"], "--phi2"),
+        (vec!["--speed-rpm", "1000:2000"], "--speed-rpm"),
+        (vec!["--omega1", "0.5:1", "--max-step", "-1"], "--max-step"),
+        (
+            vec!["--omega1", "0.5:1", "--sweep-step", "0"],
+            "--sweep-step",
+        ),
+        (
+            vec!["--omega1", "0.5:1", "--max-steps", "1000"],
+            "--max-steps",
+        ),
+        (vec!["--omega1", "0.5:1", "--period", "0"], "--period"),
+    ] {
+        let mut all = args.clone();
+        all.extend(["--out", d]);
+        let o = gearopt_orbits(&all);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(o.stdout.is_empty(), "{args:?}");
+    }
+}

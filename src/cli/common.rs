@@ -228,7 +228,7 @@ pub fn rpm_range(train: &GearTrain, text: &str) -> Result<Vec<f64>> {
 
 /// Omega1 of an input speed given with `--speed-rpm` as `text`: an input
 /// error naming the flag for a dimensionless design or a speed <= 0.
-fn omega1_from_rpm(train: &GearTrain, rpm: f64, text: &str) -> Result<f64> {
+pub fn omega1_from_rpm(train: &GearTrain, rpm: f64, text: &str) -> Result<f64> {
     let Some(p) = &train.physical else {
         return Err(input_error(format!(
             "--speed-rpm {text}: the design is dimensionless (no gear data to convert rpm); \

@@ -8,6 +8,7 @@ mod chaos;
 mod check;
 mod common;
 mod init;
+mod orbits;
 mod output;
 mod phasing;
 mod plots;
@@ -60,6 +61,8 @@ enum Command {
     Portrait(chaos::PortraitArgs),
     /// Largest Lyapunov exponent at one operating point.
     Lyapunov(chaos::LyapunovArgs),
+    /// Periodic orbits over a speed range by shooting and continuation: stable and unstable branches, folds (jump speeds), period doublings.
+    Orbits(orbits::Args),
     /// Does phasing matter for this design? gcd rule, measured spread, best mounting angle.
     Check(check::Args),
     /// Every tooth set (z1, z2, z3, z4) for a target ratio, with the classic filters.
@@ -124,6 +127,7 @@ fn run_command(cli: Cli) -> Result<()> {
         Command::Portrait(a) => chaos::run_portrait(a),
         Command::Lyapunov(a) => chaos::run_lyapunov(a),
         Command::Reproduce(a) => reproduce::run(a, cli.quiet),
+        Command::Orbits(a) => orbits::run(a, cli.quiet),
         Command::Check(a) => check::run(a, cli.quiet),
         Command::Report(a) => report::run(a, cli.quiet),
         Command::Enumerate(a) => advisor::run_enumerate(a),

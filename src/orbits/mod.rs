@@ -17,6 +17,7 @@ pub mod floquet;
 pub mod flow;
 pub mod gear;
 pub mod shooting;
+pub mod summary;
 
 pub use continuation::{
     Branch, BranchEnd, BranchPoint, ContinuationSettings, SpecialPoint, continue_branch,
