@@ -55,6 +55,13 @@ pub trait Flow<const N: usize> {
     /// The Jacobian `df/dy (t_j, y)` at half step `j` (for a piecewise-smooth
     /// field, the one-sided derivative of the piece `y` lies in).
     fn jacobian(&self, j: usize, y: &[f64; N]) -> Mat<N>;
+    /// `J(t_j, y) phi`, the product the variational equations need; by
+    /// default through [`Flow::jacobian`], overridden where the Jacobian's
+    /// structure makes the product cheaper.
+    #[inline(always)]
+    fn jacobian_times(&self, j: usize, y: &[f64; N], phi: &Mat<N>) -> Mat<N> {
+        self.jacobian(j, y) * phi
+    }
     /// RK4 steps of one forcing period.
     fn period_steps(&self) -> usize {
         self.segments() * self.segment_steps()
@@ -198,22 +205,22 @@ pub fn advance_variational<const N: usize, F: Flow<N>>(
     for s in 0..steps {
         let j = j0 + 2 * s;
         let k1 = flow.field(j, y);
-        let m1 = flow.jacobian(j, y) * phi;
+        let m1 = flow.jacobian_times(j, y, &phi);
         for i in 0..N {
             t[i] = y[i] + 0.5 * h * k1[i];
         }
         let k2 = flow.field(j + 1, &t);
-        let m2 = flow.jacobian(j + 1, &t) * (phi + m1 * (0.5 * h));
+        let m2 = flow.jacobian_times(j + 1, &t, &(phi + m1 * (0.5 * h)));
         for i in 0..N {
             t[i] = y[i] + 0.5 * h * k2[i];
         }
         let k3 = flow.field(j + 1, &t);
-        let m3 = flow.jacobian(j + 1, &t) * (phi + m2 * (0.5 * h));
+        let m3 = flow.jacobian_times(j + 1, &t, &(phi + m2 * (0.5 * h)));
         for i in 0..N {
             t[i] = y[i] + h * k3[i];
         }
         let k4 = flow.field(j + 2, &t);
-        let m4 = flow.jacobian(j + 2, &t) * (phi + m3 * h);
+        let m4 = flow.jacobian_times(j + 2, &t, &(phi + m3 * h));
         for i in 0..N {
             y[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
         }

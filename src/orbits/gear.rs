@@ -80,6 +80,32 @@ impl Flow<6> for GearFlow {
         );
         m
     }
+    /// The product with the structure of eq. 10: the upper three rows of
+    /// `J` select velocities, the lower three have 14 non-zeros.
+    #[inline(always)]
+    fn jacobian_times(&self, j: usize, y: &[f64; 6], phi: &Mat<6>) -> Mat<6> {
+        let c = &self.c;
+        let ex = &self.table[j % self.table.len()];
+        let a1 = -ex[0] * backlash_slope(y[0], c.backlash[0]);
+        let a2 = -ex[3] * backlash_slope(y[1], c.backlash[1]);
+        let (b1, b2) = (
+            ex[1] * backlash_slope(y[0], c.backlash[0]),
+            ex[4] * backlash_slope(y[1], c.backlash[1]),
+        );
+        let mut out = Mat::<6>::zeros();
+        for col in 0..6 {
+            let p = phi.column(col);
+            let mut o = out.column_mut(col);
+            o[0] = p[3];
+            o[1] = p[4];
+            o[2] = p[5];
+            o[3] = a1 * p[0] + c.k13 * p[2] - c.c11 * p[3] + c.c13 * p[5];
+            o[4] = a2 * p[1] + c.k23 * p[2] - c.c22 * p[4] + c.c23 * p[5];
+            o[5] =
+                b1 * p[0] + b2 * p[1] - c.k33 * p[2] + c.c31 * p[3] + c.c32 * p[4] - c.c33 * p[5];
+        }
+        out
+    }
 }
 
 /// The gear train as a family in `Omega1` at fixed `phi2` and a fixed step
@@ -163,6 +189,23 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    #[test]
+    fn structured_product_is_the_matrix_product() {
+        let train = GearTrain::paper(40, 21, 0.05);
+        let f = GearFlow::new(&train, 0.9, 0.3, 200).unwrap();
+        let phi = Mat::<6>::from_fn(|i, k| {
+            (i as f64 + 1.0) * 0.3 - k as f64 * 0.7 + (i * k) as f64 * 0.01
+        });
+        for (y, j) in [
+            ([1.7, -2.4, -0.3, 0.2, -0.1, 0.05], 11usize),
+            ([0.5, 0.2, 1.0, 0.0, 0.3, -0.2], 4001),
+        ] {
+            let want = f.jacobian(j, &y) * phi;
+            let got = f.jacobian_times(j, &y, &phi);
+            assert!((want - got).amax() < 1e-14, "{}", (want - got).amax());
         }
     }
 
