@@ -753,3 +753,102 @@ fn cli_bad_input_is_a_usage_error_naming_the_flag() {
         assert!(o.stdout.is_empty(), "{args:?}");
     }
 }
+
+/// `det(M + I)` of the Mathieu equation from the independent reference.
+fn mathieu_pd_test(o: &Osc) -> f64 {
+    let mu = mathieu_reference(o, 20_000);
+    ((1.0 + mu[0]) * (1.0 + mu[1])).re
+}
+
+#[test]
+fn period_doubling_is_located_and_the_doubled_branch_is_followed() {
+    // x'' + 2 zeta x' + (1 + eps cos(W t)) x + alpha x^3 = 0: the trivial
+    // orbit loses stability by period doubling at the edges of the
+    // principal parametric resonance W ~ 2, where a 2T branch bifurcates.
+    let o = Osc {
+        w: 1.0,
+        zeta: 0.01,
+        alpha: 0.1,
+        eps: 0.2,
+        force: 0.0,
+        omega: 1.8,
+        n: 400,
+    };
+    let settings = ContinuationSettings::default();
+    let b = continue_branch(&InOmega(o), [1.8, 2.2], &[0.0, 0.0], &settings).unwrap();
+    let pds: Vec<_> = b
+        .special
+        .iter()
+        .filter(|s| s.kind == Crossing::PeriodDoubling)
+        .collect();
+    assert_eq!(pds.len(), 2, "{:?}", b.special);
+    for s in &pds {
+        // Independent location: det(M + I) = 0 by bisection on the reference.
+        let f = |w: f64| mathieu_pd_test(&Osc { omega: w, ..o });
+        let (mut lo, mut hi) = (s.point.param - 0.01, s.point.param + 0.01);
+        assert!(f(lo) * f(hi) < 0.0);
+        for _ in 0..50 {
+            let mid = 0.5 * (lo + hi);
+            if f(lo) * f(mid) <= 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        let w_ref = 0.5 * (lo + hi);
+        eprintln!("period doubling at {} vs reference {w_ref}", s.point.param);
+        assert!(
+            (s.point.param - w_ref).abs() < 1e-7,
+            "{} vs {w_ref}",
+            s.point.param
+        );
+        let near = s
+            .point
+            .multipliers
+            .iter()
+            .map(|m| (m + 1.0).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(near < 1e-6, "{:?}", s.point.multipliers);
+    }
+    // Unstable (a multiplier below -1) between the two, stable outside.
+    let (w0, w1) = (pds[0].point.param, pds[1].point.param);
+    for p in &b.points {
+        let inside = p.param > w0.min(w1) && p.param < w0.max(w1);
+        assert_eq!(p.stable, !inside, "at {}", p.param);
+    }
+    // The 2T branch from the lower period doubling (supercritical for a
+    // hardening spring): stable, truly of period 2T, growing in amplitude
+    // with the speed like the averaging solution
+    // (1 + 3/4 alpha a^2 - nu^2)^2 + (2 zeta nu)^2 = eps^2 / 4, nu = W / 2.
+    let lower = if w0 < w1 { pds[0] } else { pds[1] };
+    let b2 = gearopt::orbits::switch_at_period_doubling(&InOmega(o), lower, [1.8, 2.2], &settings)
+        .unwrap();
+    assert!(b2.points.len() > 10, "{:?}", b2.end);
+    assert_eq!(b2.end, gearopt::orbits::BranchEnd::Range);
+    let last = b2.points.last().unwrap();
+    assert!((last.param - 2.2).abs() < 1e-12, "{}", last.param);
+    for p in &b2.points {
+        assert!(p.param >= lower.point.param - 1e-9, "{}", p.param);
+        assert!(
+            p.stable,
+            "2T orbit at {} unstable: {:?}",
+            p.param, p.multipliers
+        );
+        // Not a 1T orbit: one forcing period does not close it.
+        let flow = InOmega(o).flow(p.param).unwrap();
+        let mut y = p.y0;
+        gearopt::orbits::flow::advance(&flow, 0, flow.period_steps(), &mut y, None);
+        let gap = ((y[0] - p.y0[0]).powi(2) + (y[1] - p.y0[1]).powi(2)).sqrt();
+        assert!(gap > 1e-3, "at {}: 1T gap {gap:e}", p.param);
+    }
+    let nu = last.param / 2.0;
+    let a2 = 4.0 / (3.0 * o.alpha)
+        * (nu * nu - 1.0 + (o.eps * o.eps / 4.0 - 4.0 * o.zeta * o.zeta * nu * nu).sqrt());
+    let a = last.amplitude[0];
+    eprintln!(
+        "2T amplitude at {}: {a} vs averaging {}",
+        last.param,
+        a2.sqrt()
+    );
+    assert!((a / a2.sqrt() - 1.0).abs() < 0.05, "{a} vs {}", a2.sqrt());
+}

@@ -527,7 +527,7 @@ pub fn continue_branch<const N: usize, Fam: Family<N>>(
     let mut up = DVector::zeros(N * m0 + 1);
     up[N * m0] = 1.0;
     let guess = Runner::<N, Fam>::to_vector(&orbit.states, lo);
-    let Some(mut cur) = run.correct(guess, &up.clone(), lo, &up) else {
+    let Some(cur) = run.correct(guess, &up.clone(), lo, &up) else {
         return Ok(empty(
             BranchEnd::NoStartOrbit {
                 residual: orbit.eval.rel,
@@ -535,22 +535,35 @@ pub fn continue_branch<const N: usize, Fam: Family<N>>(
             &run,
         ));
     };
+    Ok(trace(&mut run, cur, p_range))
+}
+
+/// Follow the branch from the converged node `cur` along its tangent until
+/// it leaves `[lo, hi]`, reaches the point limit or the step underflows.
+fn trace<const N: usize, Fam: Family<N>>(
+    run: &mut Runner<'_, N, Fam>,
+    mut cur: Node<N>,
+    [lo, hi]: [f64; 2],
+) -> Branch<N> {
     let mut points = vec![run.point(&cur)];
     let mut special = Vec::new();
-    let mut ds = settings.ds_init.clamp(settings.ds_min, settings.ds_max);
-    let cos_turn = settings.max_turn.cos();
+    let mut ds = run
+        .settings
+        .ds_init
+        .clamp(run.settings.ds_min, run.settings.ds_max);
+    let cos_turn = run.settings.max_turn.cos();
     let end = loop {
-        if points.len() >= settings.max_points {
+        if points.len() >= run.settings.max_points {
             break BranchEnd::MaxPoints;
         }
         let Some(next) = run.at_arclength(&cur, ds) else {
             ds *= 0.5;
-            if ds < settings.ds_min {
+            if ds < run.settings.ds_min {
                 break BranchEnd::StepTooSmall { param: cur.p };
             }
             continue;
         };
-        if run.dot(&cur.tangent, &next.tangent) < cos_turn && ds > 2.0 * settings.ds_min {
+        if run.dot(&cur.tangent, &next.tangent) < cos_turn && ds > 2.0 * run.settings.ds_min {
             ds *= 0.5;
             continue;
         }
@@ -561,7 +574,7 @@ pub fn continue_branch<const N: usize, Fam: Family<N>>(
                 Some(b) => b,
                 None => {
                     ds *= 0.5;
-                    if ds < settings.ds_min {
+                    if ds < run.settings.ds_min {
                         break BranchEnd::StepTooSmall { param: cur.p };
                     }
                     continue;
@@ -583,9 +596,9 @@ pub fn continue_branch<const N: usize, Fam: Family<N>>(
         } else {
             ds
         }
-        .clamp(settings.ds_min, settings.ds_max);
+        .clamp(run.settings.ds_min, run.settings.ds_max);
         cur = next;
-        if settings.shooting.method == Method::Auto
+        if run.settings.shooting.method == Method::Auto
             && cur.xs.len() == 1
             && growth(&cur.eval.monodromy()) > GROWTH_LIMIT
             && let Some(multi) = run.reshoot_multiple(&cur)
@@ -593,13 +606,13 @@ pub fn continue_branch<const N: usize, Fam: Family<N>>(
             cur = multi;
         }
     };
-    Ok(Branch {
+    Branch {
         points,
         special,
         end,
         variational_steps: run.var_steps,
         state_steps: run.state_steps,
-    })
+    }
 }
 
 /// Monodromy matrix of a branch point's orbit is not kept; this helper
@@ -613,4 +626,124 @@ pub fn monodromy_at<const N: usize, Fam: Family<N>>(
     let flow = family.flow(p)?;
     let e = evaluate(&flow, &[*y0], period.max(1) * flow.period_steps(), true);
     Ok(e.monodromy())
+}
+
+/// Branch switching at a period doubling: the branch of orbits of twice
+/// the period that bifurcates at `pd` (a special point of a branch computed
+/// with `settings`), continued over `p_range`.
+///
+/// At the period doubling the period-`k` orbit has a multiplier `-1` with
+/// eigenvector `v`; seen as an orbit of period `2k` it has the multiplier
+/// `+1` twice (a branch point). The new branch leaves it along `v`: the
+/// first point is corrected at arclength `ds_init` along `v` made
+/// orthogonal to the period-`k` branch's tangent, so the corrector cannot
+/// fall back onto that branch; from there the branch is continued as any
+/// other (its first point is the first orbit off the bifurcation).
+pub fn switch_at_period_doubling<const N: usize, Fam: Family<N>>(
+    family: &Fam,
+    pd: &SpecialPoint<N>,
+    p_range: [f64; 2],
+    settings: &ContinuationSettings,
+) -> crate::Result<Branch<N>> {
+    if pd.kind != Crossing::PeriodDoubling {
+        return Err(crate::Error::invalid(
+            "special point",
+            pd.kind.name(),
+            "a period-doubling point",
+        ));
+    }
+    let k = settings.shooting.period.max(1);
+    let p = pd.point.param;
+    let flow = family.flow(p)?;
+    let steps_k = k * flow.period_steps();
+    // The period-k branch's tangent at the point (not singular there: the
+    // multiplier is -1, not +1), and the eigenvector of the multiplier -1.
+    let mut run_k = Runner {
+        family,
+        settings: *settings,
+        steps: steps_k,
+        var_steps: 0,
+        state_steps: 0,
+    };
+    let mut e_p = DVector::zeros(N + 1);
+    e_p[N] = 1.0;
+    let guess = Runner::<N, Fam>::to_vector(&[pd.point.y0], p);
+    let no_switch = |why: &str| crate::Error::invalid("period doubling", p, why.to_string());
+    let node_k = run_k
+        .correct(guess, &e_p.clone(), p, &e_p)
+        .ok_or_else(|| no_switch("a point where the period-k orbit converges"))?;
+    let m = node_k.eval.monodromy();
+    let a = DMatrix::from_iterator(N, N, (m + Mat::<N>::identity()).iter().copied());
+    let svd = a.svd(false, true);
+    let vt = svd
+        .v_t
+        .as_ref()
+        .ok_or_else(|| no_switch("a solvable eigenproblem"))?;
+    let imin = (0..N)
+        .min_by(|&i, &j| svd.singular_values[i].total_cmp(&svd.singular_values[j]))
+        .unwrap_or(0);
+    let v: [f64; N] = std::array::from_fn(|c| vt[(imin, c)]);
+    // The period-2k problem, with as many segments per period as before.
+    let s2 = ContinuationSettings {
+        shooting: ShootingSettings {
+            period: 2 * k,
+            ..settings.shooting
+        },
+        ..*settings
+    };
+    let steps = 2 * steps_k;
+    let m2 = if pd.point.segments == 1 {
+        1
+    } else {
+        shooting::multiple_segments(&flow, 2 * k)
+    };
+    let mut run = Runner {
+        family,
+        settings: s2,
+        steps,
+        var_steps: run_k.var_steps,
+        state_steps: run_k.state_steps,
+    };
+    let y0 = node_k.xs[0];
+    let xs = segment_states(&flow, &y0, steps, m2);
+    // Directions in the 2k unknowns: the eigenvector (segment states by a
+    // difference of the segment map) and the period-k branch's tangent.
+    let delta = 1e-7 * y0.iter().fold(1.0, |s: f64, x| s.max(x.abs()));
+    let extend = |dir: &[f64; N], dp: f64| -> Option<DVector<f64>> {
+        let f = family.flow(p + delta * dp).ok()?;
+        let y: [f64; N] = std::array::from_fn(|i| y0[i] + delta * dir[i]);
+        let moved = segment_states(&f, &y, steps, m2);
+        let mut d = (Runner::<N, Fam>::to_vector(&moved, p + delta * dp)
+            - Runner::<N, Fam>::to_vector(&xs, p))
+            / delta;
+        if m2 == 1 {
+            // Single shooting: the unknowns are exactly (y0, p).
+            for i in 0..N {
+                d[i] = dir[i];
+            }
+            d[N] = dp;
+        }
+        Some(d)
+    };
+    let tk = &node_k.tangent;
+    let t1 =
+        extend(&std::array::from_fn(|i| tk[i]), tk[N]).ok_or_else(|| no_switch("a valid speed"))?;
+    let mut d = extend(&v, 0.0).ok_or_else(|| no_switch("a valid speed"))?;
+    let t1n = t1.clone() / run.dot(&t1, &t1).sqrt();
+    d -= &t1n * run.dot(&d, &t1n);
+    let norm = run.dot(&d, &d).sqrt();
+    if !(norm.is_finite() && norm > 0.0) {
+        return Err(no_switch("an eigenvector off the period-k branch"));
+    }
+    let anchor = Node {
+        eval: evaluate(&flow, &xs, steps, false),
+        xs,
+        p,
+        tangent: d / norm,
+        iterations: 0,
+    };
+    let first = run
+        .at_arclength(&anchor, settings.ds_init)
+        .ok_or_else(|| no_switch("a period-2k orbit near the bifurcation"))?;
+    Ok(trace(&mut run, first, p_range))
 }

@@ -21,6 +21,7 @@ pub mod summary;
 
 pub use continuation::{
     Branch, BranchEnd, BranchPoint, ContinuationSettings, SpecialPoint, continue_branch,
+    switch_at_period_doubling,
 };
 pub use floquet::{Crossing, is_stable, multipliers};
 pub use flow::{Family, Flow, Mat, Stats};
