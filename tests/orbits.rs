@@ -852,3 +852,55 @@ fn period_doubling_is_located_and_the_doubled_branch_is_followed() {
     );
     assert!((a / a2.sqrt() - 1.0).abs() < 0.05, "{a} vs {}", a2.sqrt());
 }
+
+#[test]
+fn check_lists_the_jump_speeds_and_the_coexistence_interval() {
+    let band = [
+        "designs/paper-40-20.toml",
+        "--set",
+        "operating.omega1=[0.5,1.0]",
+        "--quiet",
+    ];
+    let run = |json: bool| {
+        let mut args = vec!["check"];
+        args.extend(band);
+        if json {
+            args.push("--json");
+        }
+        let o = assert_cmd::Command::cargo_bin("gearopt")
+            .unwrap()
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let text = run(false);
+    assert!(
+        text.contains("Jump speeds (folds of the periodic response, where a stable orbit ends and the gears jump to another): Omega1 = 0.679502, Omega1 = 0.729057."),
+        "{text}"
+    );
+    assert!(
+        text.contains("Between Omega1 = 0.679502 and Omega1 = 0.729057 two stable orbits coexist"),
+        "{text}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&run(true)).unwrap();
+    let folds: Vec<f64> = v["jumps"]["folds_omega1"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(folds.len(), 2);
+    assert!(
+        (folds[0] - 0.679502).abs() < 1e-6 && (folds[1] - 0.729057).abs() < 1e-6,
+        "{folds:?}"
+    );
+    assert_eq!(
+        v["jumps"]["coexistence_omega1"][0][0].as_f64().unwrap(),
+        folds[0]
+    );
+    // The check's own keys stay at the top level.
+    assert!(v.get("decision").is_some(), "{v}");
+}

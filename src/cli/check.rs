@@ -62,11 +62,65 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
             work.steps as f64
         );
     }
+    // Jump speeds of the periodic response over the band (as drawn).
+    let branch = gearopt::report::orbits::band_branch(&design, &train, &settings);
     if a.json {
-        out!("{}", json(&r)?)?;
+        #[derive(serde::Serialize)]
+        struct Jumps {
+            /// Omega1 of the folds (jump speeds), ascending.
+            folds_omega1: Vec<f64>,
+            /// Input rpm of the folds (physical designs).
+            folds_rpm: Option<Vec<f64>>,
+            /// Omega1 intervals where two stable orbits coexist.
+            coexistence_omega1: Vec<[f64; 2]>,
+            /// Why the branch could not be computed, if it could not.
+            error: Option<String>,
+        }
+        #[derive(serde::Serialize)]
+        struct Out<'a> {
+            #[serde(flatten)]
+            check: &'a gearopt::design::check::CheckReport,
+            jumps: Jumps,
+        }
+        let jumps = match &branch {
+            Ok(b) => {
+                let folds = gearopt::orbits::summary::fold_params(b);
+                Jumps {
+                    folds_rpm: train
+                        .physical
+                        .as_ref()
+                        .map(|p| folds.iter().map(|w| p.rpm_from_omega1(*w)).collect()),
+                    folds_omega1: folds,
+                    coexistence_omega1: gearopt::orbits::summary::coexistence(b),
+                    error: None,
+                }
+            }
+            Err(e) => Jumps {
+                folds_omega1: Vec::new(),
+                folds_rpm: None,
+                coexistence_omega1: Vec::new(),
+                error: Some(e.to_string()),
+            },
+        };
+        out!("{}", json(&Out { check: &r, jumps })?)?;
         return Ok(());
     }
-    print_check(&r)
+    print_check(&r)?;
+    outln!(
+        "  jumps (periodic orbits over the band at phi2 = {}, `gearopt orbits`):",
+        num(design.phi2)
+    )?;
+    match &branch {
+        Ok(b) => {
+            for line in gearopt::report::orbits::jump_sentences(b, &|w| {
+                gearopt::report::orbits::speed_text(&train, w)
+            }) {
+                outln!("    {line}")?;
+            }
+        }
+        Err(e) => outln!("    not computed: {e}")?,
+    }
+    Ok(())
 }
 
 /// The people's view of a check: the decision first, then the figures

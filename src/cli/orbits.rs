@@ -22,7 +22,6 @@ use gearopt::orbits::{
     Branch, BranchEnd, BranchPoint, ContinuationSettings, GearFamily, ShootingSettings,
     continue_branch,
 };
-use gearopt::report::plot::{Axes, Series, Style, panels};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -257,8 +256,7 @@ fn csv_special(
     Ok(())
 }
 
-/// The frequency response: RMS velocities along the branch, stable solid,
-/// unstable dashed, special points and the brute-force sweeps as markers.
+/// The frequency response figure (`orbits.svg`).
 fn plot(
     out: &Path,
     name: &str,
@@ -267,68 +265,13 @@ fn plot(
     sweep_pts: &[SweepPoint],
     period: u32,
 ) -> Result<()> {
-    let x = |w: f64| speed_axis_value(train, w);
-    let label = ["q1'", "q2'", "q3'"];
-    let mut list = Vec::new();
-    for k in 3..6 {
-        let (mut stable, mut unstable) = (Vec::new(), Vec::new());
-        for (i, p) in b.points.iter().enumerate() {
-            let v = (x(p.param), p.rms[k]);
-            let gap = (f64::NAN, f64::NAN);
-            stable.push(if p.stable { v } else { gap });
-            unstable.push(if p.stable { gap } else { v });
-            for s in b.special.iter().filter(|s| s.after == i) {
-                // Both stretches end on the special point.
-                let sv = (x(s.point.param), s.point.rms[k]);
-                stable.push(sv);
-                unstable.push(sv);
-            }
-        }
-        let mut series = vec![
-            Series::new("stable orbits", stable, Style::Line),
-            Series::new("unstable orbits", unstable, Style::Dashed),
-        ];
-        for kind in [
-            gearopt::orbits::Crossing::Fold,
-            gearopt::orbits::Crossing::PeriodDoubling,
-            gearopt::orbits::Crossing::NeimarkSacker,
-        ] {
-            let pts: Vec<(f64, f64)> = b
-                .special
-                .iter()
-                .filter(|s| s.kind == kind)
-                .map(|s| (x(s.point.param), s.point.rms[k]))
-                .collect();
-            if !pts.is_empty() {
-                series.push(Series::new(kind.name(), pts, Style::Points));
-            }
-        }
-        for (d, n) in [
-            (Direction::Up, "brute-force sweep up"),
-            (Direction::Down, "brute-force sweep down"),
-        ] {
-            let pts: Vec<(f64, f64)> = sweep_pts
-                .iter()
-                .filter(|p| p.direction == d)
-                .map(|p| (x(p.omega1), p.rms.to_array()[k]))
-                .collect();
-            if !pts.is_empty() {
-                series.push(Series::new(n, pts, Style::Points));
-            }
-        }
-        list.push((
-            Axes::new(
-                format!(
-                    "{name}: periodic orbits ({period} T_sys), RMS {}",
-                    label[k - 3]
-                ),
-                speed_axis_label(train),
-                format!("RMS {} (b_n w_n)", label[k - 3]),
-            ),
-            series,
-        ));
-    }
-    let svg = panels(&list, (900, 1000))?;
+    let svg = gearopt::report::orbits::orbits_figure(
+        &format!("{name}: periodic orbits ({period} T_sys)"),
+        speed_axis_label(train),
+        &|w| speed_axis_value(train, w),
+        b,
+        sweep_pts,
+    )?;
     write_file(&out.join("orbits.svg"), &svg)
 }
 

@@ -159,6 +159,31 @@ impl Family<6> for GearFamily<'_> {
     }
 }
 
+/// The branch of periodic orbits of `train` at `phi2` over the `Omega1`
+/// range `range`, started on the orbit that the state `y_init` settles on
+/// at `range[0]` (simulated with `base`'s transient at the family's fixed
+/// step count, see [`GearFamily::new`]); with the family used.
+pub fn gear_branch<'a>(
+    train: &'a GearTrain,
+    phi2: f64,
+    base: &SimSettings,
+    range: [f64; 2],
+    y_init: &[f64; 6],
+    settings: &super::ContinuationSettings,
+) -> Result<(GearFamily<'a>, super::Branch<6>)> {
+    let family = GearFamily::new(train, phi2, base, range[0])?;
+    let start = crate::analysis::simulate(
+        train,
+        range[0],
+        phi2,
+        &family.sim_settings(base),
+        y_init,
+        None,
+    )?;
+    let branch = super::continue_branch(&family, range, &start.final_state, settings)?;
+    Ok((family, branch))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,5 +1,6 @@
 //! Reports: SVG plots, the paper reproduction and design reviews.
 
+pub mod orbits;
 pub mod paper;
 pub mod plot;
 pub mod recommendation;

@@ -9,7 +9,7 @@
 
 use crate::analysis::bifurcation::{BifurcationPoint, BifurcationSettings, Param, bifurcation};
 use crate::analysis::response::History;
-use crate::analysis::sweep::{DeclineMeasure, Progress, Sweep, SweepPoint, sweep};
+use crate::analysis::sweep::{DeclineMeasure, Direction, Progress, Sweep, SweepPoint, sweep};
 use crate::analysis::{SimSettings, Transient, simulate};
 use crate::error::Result;
 use crate::input::{Design, load_design, parse_design};
@@ -170,6 +170,8 @@ pub fn reproduce(
     fig2(&mut s, d, progress)?;
     stage("Figs. 8-11");
     let map = fig8(&mut s, d, progress)?;
+    stage("Fig. 9 jumps by continuation");
+    fig9_orbits(&mut s, d, progress)?;
     stage("transient check");
     transient_check(&mut s, d, &map, progress)?;
     stage("Figs. 12-13");
@@ -314,6 +316,108 @@ fn fig2(s: &mut Study, d: &PaperDesigns, progress: Progress) -> Result<()> {
          |---|---|---|---|---|---|---|\n{rows}\n{img}\n\n\
          **Agreement.** The computed curves repeat with period Phi_2 = 1, 1/2 and 1/3 for 20/20, 40/20 and \
          60/20, as the paper's Table 1 and Fig. 2 state (mismatch at the level of the convergence tolerance).\n\n",
+    );
+    Ok(())
+}
+
+/// Fig. 9's jumps with the periodic orbits computed directly: the branch
+/// over the primary resonance at phi_2 = 0 by shooting and continuation,
+/// its folds, and the brute-force up/down sweep at the same step count.
+fn fig9_orbits(s: &mut Study, d: &PaperDesigns, progress: Progress) -> Result<()> {
+    let (train, base) = build(&d.base)?;
+    let st = auto_settings(&base);
+    let range = [0.5, 1.0];
+    let (family, branch) = crate::orbits::gear::gear_branch(
+        &train,
+        0.0,
+        &st,
+        range,
+        &d.base.initial_state,
+        &crate::orbits::ContinuationSettings::default(),
+    )?;
+    let sim = family.sim_settings(&st);
+    let step = 0.002;
+    let omegas = grid(range[0], range[1], step);
+    let pts = sweep(
+        &train,
+        &omegas,
+        &[0.0],
+        Sweep::Both,
+        &sim,
+        &d.base.initial_state,
+        progress,
+    )?;
+    let jump = |dir: Direction| {
+        let v: Vec<(f64, f64)> = pts
+            .iter()
+            .filter(|p| p.direction == dir)
+            .map(|p| (p.omega1, p.rms.dq1))
+            .collect();
+        let mut v = v;
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        v.windows(2)
+            .map(|w| (w[0].0, w[1].0, (w[1].1 - w[0].1).abs() / w[0].1.max(w[1].1)))
+            .max_by(|a, b| a.2.total_cmp(&b.2))
+            .map(|j| (j.0, j.1))
+    };
+    let folds = crate::orbits::summary::fold_params(&branch);
+    let fig = s.svg(
+        "fig09_orbits.svg",
+        crate::report::orbits::orbits_figure(
+            "Fig. 9 by continuation: 40/20, zeta = 0.08, phi2 = 0",
+            "Omega1",
+            &|w| w,
+            &branch,
+            &pts,
+        )?,
+    );
+    let fmt = |j: Option<(f64, f64)>| {
+        j.map_or("no jump".to_string(), |(a, b)| {
+            format!("between {} and {}", f(a, 3), f(b, 3))
+        })
+    };
+    let inside = |j: Option<(f64, f64)>, w: f64| j.is_some_and(|(a, b)| a <= w && w <= b);
+    let (up, down) = (jump(Direction::Up), jump(Direction::Down));
+    let (lo, hi) = (
+        folds.first().copied().unwrap_or(f64::NAN),
+        folds.last().copied().unwrap_or(f64::NAN),
+    );
+    let sentences =
+        crate::report::orbits::jump_sentences(&branch, &|w| format!("Omega1 = {}", f(w, 6)));
+    let _ = write!(
+        s.md,
+        "## 2b. Fig. 9's jumps from the periodic orbits themselves\n\n\
+         The branch of periodic orbits over the primary resonance (Omega1 = 0.5..1.0, phi_2 = 0), computed \
+         directly by Newton shooting with Floquet multipliers and pseudo-arclength continuation \
+         (`gearopt orbits`, [docs/orbits.md](../../docs/orbits.md)): {} orbits, {} of them on the \
+         unstable middle branch that brute-force integration never shows. {} The brute-force \
+         continuation sweeps (step {step}, automatic transient, the same {} steps/Tp) jump up {} on the \
+         run-up and down {} on the run-down: {}.\n\n{fig}\n\n{}\n\n",
+        branch.points.len(),
+        branch.points.iter().filter(|p| !p.stable).count(),
+        if folds.len() == 2 {
+            format!(
+                "Folds at **Omega1 = {}** (end of the low branch: the run-up jump) and **Omega1 = {}** \
+                 (end of the high branch: the run-down jump).",
+                f(hi, 6),
+                f(lo, 6)
+            )
+        } else {
+            format!("{} folds.", folds.len())
+        },
+        family.n_p,
+        fmt(up),
+        fmt(down),
+        if inside(up, hi) && inside(down, lo) {
+            "each sweep's jump interval contains its fold speed"
+        } else {
+            "the sweep jumps do NOT bracket the fold speeds"
+        },
+        sentences
+            .iter()
+            .map(|l| format!("* {l}"))
+            .collect::<Vec<_>>()
+            .join("\n")
     );
     Ok(())
 }

@@ -832,7 +832,10 @@ pub fn design_review_with_check(
         "## Operating band and resonances\n\n{}",
         resonance_section(&check)
     );
+    let (jumps, orbit_fig) = super::orbits::review_section(design, train, settings, stem)?;
+    let _ = writeln!(md, "## Jumps and coexisting solutions\n\n{jumps}");
     let (sec, mut files) = candidate_section(design, train, &check, &format!("{stem}_"))?;
+    files.extend(orbit_fig);
     let _ = writeln!(md, "## Phasing\n\n{sec}");
     // Speed x phasing map of the branch-averaged weighted RMS, from the
     // search's evaluations on the final grid.
