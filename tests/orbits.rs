@@ -904,3 +904,37 @@ fn check_lists_the_jump_speeds_and_the_coexistence_interval() {
     // The check's own keys stay at the top level.
     assert!(v.get("decision").is_some(), "{v}");
 }
+
+#[test]
+fn cli_period_two_finds_the_same_folds_on_the_doubled_orbits() {
+    let dir = tempfile::tempdir().unwrap();
+    let folds = |period: &str| -> Vec<f64> {
+        let o = gearopt_orbits(&[
+            "--omega1",
+            "0.5:1.0",
+            "--phi2",
+            "0",
+            "--period",
+            period,
+            "--no-sweep",
+            "--json",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["period"], period.parse::<u64>().unwrap());
+        v["special"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s["omega1"].as_f64().unwrap())
+            .collect()
+    };
+    let (one, two) = (folds("1"), folds("2"));
+    assert_eq!(one.len(), 2);
+    assert_eq!(two.len(), 2, "{two:?}");
+    for (a, b) in one.iter().zip(&two) {
+        assert!((a - b).abs() < 1e-6, "{one:?} vs {two:?}");
+    }
+}
