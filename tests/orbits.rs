@@ -938,3 +938,30 @@ fn cli_period_two_finds_the_same_folds_on_the_doubled_orbits() {
         assert!((a - b).abs() < 1e-6, "{one:?} vs {two:?}");
     }
 }
+
+#[test]
+fn multiple_shooting_continuation_finds_the_same_branch() {
+    let train = GearTrain::paper(40, 20, 0.08);
+    let (fam, _) = paper_family(&train);
+    let run = |method| {
+        let s = ContinuationSettings {
+            shooting: ShootingSettings {
+                method,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        continue_branch(&fam, [0.5, 1.0], &[0.0; 6], &s).unwrap()
+    };
+    let (single, multiple) = (run(Method::Single), run(Method::Multiple));
+    assert!(single.points.iter().all(|p| p.segments == 1));
+    assert!(multiple.points.iter().all(|p| p.segments == 2));
+    let f1 = gearopt::orbits::summary::fold_params(&single);
+    let f2 = gearopt::orbits::summary::fold_params(&multiple);
+    assert_eq!(f1.len(), 2);
+    assert_eq!(f2.len(), 2);
+    for (a, b) in f1.iter().zip(&f2) {
+        assert!((a - b).abs() < 1e-6, "{f1:?} vs {f2:?}");
+    }
+    assert!(multiple.points.iter().all(|p| p.residual <= 1e-10));
+}

@@ -19,7 +19,8 @@
 //! **Convergence.** An orbit is converged when the relative mismatch
 //! `max_i ||phi_i(x_i) - x_{i+1}||_inf / max_i ||x_i||_inf` is at most the
 //! tolerance (default `1e-10`). Newton steps are damped (halved until the
-//! mismatch decreases, at most [`MAX_HALVINGS`] times) and limited in size.
+//! 2-norm of the mismatch decreases, at most [`MAX_HALVINGS`] times) and
+//! limited in size.
 
 use super::flow::{Flow, Mat, Stats, advance, advance_variational};
 use nalgebra::{DMatrix, DVector};
@@ -70,11 +71,21 @@ impl Default for ShootingSettings {
     }
 }
 
-/// Number of segments of multiple shooting over `period` forcing periods of `flow`.
+/// Most segments of multiple shooting (the dense LU of `6 m` unknowns
+/// stays cheap next to the integration).
+pub const MAX_SEGMENTS: usize = 64;
+
+/// Number of segments of multiple shooting over `period` forcing periods of
+/// `flow`: the natural segments (mesh periods), or the largest divisor of
+/// their count up to [`MAX_SEGMENTS`] (whole mesh periods per segment);
+/// 8, 4 or 2 equal parts of an orbit of one natural segment.
 pub fn multiple_segments<const N: usize, F: Flow<N>>(flow: &F, period: usize) -> usize {
     let natural = period * flow.segments();
     if natural > 1 {
-        return natural;
+        return (1..=MAX_SEGMENTS.min(natural))
+            .rev()
+            .find(|d| natural.is_multiple_of(*d))
+            .unwrap_or(1);
     }
     let steps = period * flow.period_steps();
     [8, 4, 2]
@@ -97,6 +108,18 @@ pub struct Eval<const N: usize> {
 }
 
 impl<const N: usize> Eval<N> {
+    /// `||mismatch||_2` (infinite for a non-finite state).
+    pub fn merit(&self) -> f64 {
+        let m = self
+            .mismatch
+            .iter()
+            .flatten()
+            .map(|v| v * v)
+            .sum::<f64>()
+            .sqrt();
+        if m.is_finite() { m } else { f64::INFINITY }
+    }
+
     /// The monodromy matrix over the whole period, `M_{m-1} ... M_0`.
     pub fn monodromy(&self) -> Mat<N> {
         self.mats
@@ -212,7 +235,8 @@ pub struct Orbit<const N: usize> {
     /// The last evaluation (mismatch, segment matrices at the solution,
     /// statistics over the orbit).
     pub eval: Eval<N>,
-    /// Newton iterations used.
+    /// Newton iterations of the last Newton run (the multiple-shooting
+    /// polish when multiple shooting started from single shooting's solution).
     pub iterations: usize,
     /// Whether the relative mismatch reached the tolerance.
     pub converged: bool,
@@ -255,7 +279,31 @@ pub fn shoot<const N: usize, F: Flow<N>>(
             }
         }
     };
-    let mut xs = segment_states(flow, y0, steps, m);
+    // Multiple shooting's Newton converges slowly from a far guess on the
+    // non-smooth gear map; start it from single shooting's solution where
+    // that converges (it is then only the polish on an ill-conditioned orbit).
+    let start = if m > 1 {
+        let pre = newton(flow, vec![*y0], steps, settings);
+        if pre.converged { pre.y0() } else { *y0 }
+    } else {
+        *y0
+    };
+    newton(
+        flow,
+        segment_states(flow, &start, steps, m),
+        steps,
+        settings,
+    )
+}
+
+/// Damped Newton on the `xs.len()`-segment shooting equations from `xs`.
+fn newton<const N: usize, F: Flow<N>>(
+    flow: &F,
+    xs: Vec<[f64; N]>,
+    steps: usize,
+    settings: &ShootingSettings,
+) -> Orbit<N> {
+    let mut xs = xs;
     let mut e = evaluate(flow, &xs, steps, true);
     let mut it = 0;
     while it < settings.max_iter && e.rel > settings.tol {
@@ -285,7 +333,9 @@ pub fn shoot<const N: usize, F: Flow<N>>(
                 .map(|(i, x)| std::array::from_fn(|k| x[k] + lambda * dx[N * i + k]))
                 .collect();
             let et = evaluate(flow, &trial, steps, true);
-            if et.rel < e.rel || et.rel <= settings.tol {
+            // Merit: the 2-norm of the mismatch, for which the Newton
+            // direction is a descent direction.
+            if et.merit() < e.merit() || et.rel <= settings.tol {
                 xs = trial;
                 e = et;
                 accepted = true;
@@ -351,7 +401,10 @@ mod tests {
         let train = GearTrain::paper(40, 21, 0.08);
         let flow = GearFlow::new(&train, 0.75, 0.0, 200).unwrap();
         assert_eq!(flow.segments(), 40);
-        assert_eq!(multiple_segments(&flow, 2), 80);
+        assert_eq!(multiple_segments(&flow, 1), 40);
+        // 80 mesh periods: the largest divisor up to 64.
+        assert_eq!(multiple_segments(&flow, 2), 40);
+        assert_eq!(multiple_segments(&flow, 16), 64);
         let one = GearFlow::new(&GearTrain::paper(20, 20, 0.08), 0.75, 0.0, 200).unwrap();
         assert_eq!(multiple_segments(&one, 1), 8);
     }
