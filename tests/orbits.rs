@@ -114,6 +114,7 @@ fn linear_oscillator_orbit_matches_the_closed_form() {
     assert!(e400 < 1e-8, "relative error {e400:e} at 400 steps");
     // RK4's h^4: halving the step divides the error by about 16.
     let order = (e200 / e400).log2();
+    eprintln!("linear oscillator: error {e200:e} (200 steps), {e400:e} (400), order {order}");
     assert!(
         (order - 4.0).abs() < 0.2,
         "observed order {order} ({e200:e}, {e400:e})"
@@ -190,6 +191,10 @@ fn mathieu_multipliers_match_an_independent_reference() {
         let mu = multipliers(&orbit.eval.monodromy());
         let reference = mathieu_reference(&o, 20_000);
         for (m, r) in mu.iter().zip(&reference) {
+            eprintln!(
+                "Mathieu w2 = {w2}: multiplier {m} vs reference {r}: {:e}",
+                (m - r).norm()
+            );
             assert!((m - r).norm() < 1e-8, "{mu:?} vs {reference:?}");
         }
         // Liouville: mu1 mu2 = exp(-2 zeta w T) = exp(-0.04 * 2 pi).
@@ -346,6 +351,10 @@ fn linear_limit_multipliers_are_exp_lambda_t() {
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .unwrap();
         used[k] = true;
+        eprintln!(
+            "linear limit: exp(lambda T) = {want}: relative deviation {:e}",
+            d / want.norm()
+        );
         assert!(
             d <= 1e-8 * want.norm(),
             "exp(lambda T) = {want}: nearest multiplier off by {d:e}"
@@ -398,6 +407,10 @@ fn orbit_rms_matches_a_long_simulation_at_stable_points() {
         let rms = r.rms.to_array();
         for (k, got) in rms.iter().enumerate() {
             let rel = (got - p.rms[k]).abs() / p.rms[k];
+            eprintln!(
+                "RMS at Omega1 {} dof {k}: orbit {} vs simulate {got}: {rel:e}",
+                p.param, p.rms[k]
+            );
             assert!(
                 rel < 1e-6,
                 "Omega1 {} dof {k}: {} vs {} ({rel:e})",
