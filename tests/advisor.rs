@@ -244,9 +244,11 @@ fn report_is_byte_identical_across_runs_and_threads() {
         files_in(dir.path())
     };
     let one = run("1");
+    // The review, its map, its two phasing figures and the periodic-orbit
+    // figure of the jump section.
     assert_eq!(
         one.len(),
-        4,
+        5,
         "{:?}",
         one.iter().map(|f| &f.0).collect::<Vec<_>>()
     );
