@@ -978,3 +978,60 @@ fn multiple_shooting_continuation_finds_the_same_branch() {
     }
     assert!(multiple.points.iter().all(|p| p.residual <= 1e-10));
 }
+
+#[test]
+fn neimark_sacker_interval_is_where_brute_force_turns_aperiodic() {
+    // EV reducer near its stage-1 primary resonance: the periodic orbit
+    // loses stability through a complex pair between two Neimark-Sacker
+    // points; a simulation there does not settle on a periodic orbit.
+    let dir = tempfile::tempdir().unwrap();
+    let o = gearopt_orbits(&[
+        "designs/ev-reducer.toml",
+        "--speed-rpm",
+        "7800:8600",
+        "--no-sweep",
+        "--json",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let ns: Vec<f64> = v["special"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["kind"] == "neimark-sacker")
+        .map(|s| s["speed_rpm"].as_f64().unwrap())
+        .collect();
+    assert_eq!(ns.len(), 2, "{}", v["special"]);
+    let n_p = v["steps_per_period"].as_u64().unwrap().to_string();
+    let period = |rpm: f64| -> String {
+        let o = assert_cmd::Command::cargo_bin("gearopt")
+            .unwrap()
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args([
+                "simulate",
+                "designs/ev-reducer.toml",
+                "--speed-rpm",
+                &rpm.to_string(),
+                "--phi2",
+                "0",
+                "--steps-per-period",
+                &n_p,
+                "--json",
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        r["period"].as_str().unwrap().to_string()
+    };
+    let (a, b) = (ns[0].min(ns[1]), ns[0].max(ns[1]));
+    assert_eq!(
+        period(0.5 * (a + b)),
+        "aperiodic",
+        "between {a} and {b} rpm"
+    );
+    assert_eq!(period(b + 40.0), "1T");
+    assert_eq!(period(a - 40.0), "1T");
+}
