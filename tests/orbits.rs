@@ -1035,3 +1035,131 @@ fn neimark_sacker_interval_is_where_brute_force_turns_aperiodic() {
     assert_eq!(period(b + 40.0), "1T");
     assert_eq!(period(a - 40.0), "1T");
 }
+
+#[test]
+fn paper_subharmonic_branch_from_the_period_doubling_matches_brute_force() {
+    // Near 2 w11 the paper design's 1T orbit period-doubles; the 2T branch
+    // switched onto there is what a long simulation settles on.
+    let train = GearTrain::paper(40, 20, 0.08);
+    let base = SimSettings::default();
+    let settings = ContinuationSettings::default();
+    let (fam, b) =
+        gearopt::orbits::gear::gear_branch(&train, 0.0, &base, [1.5, 2.1], &[0.0; 6], &settings)
+            .unwrap();
+    let pds: Vec<_> = b
+        .special
+        .iter()
+        .filter(|s| s.kind == Crossing::PeriodDoubling)
+        .collect();
+    assert_eq!(
+        pds.len(),
+        2,
+        "{:?}",
+        b.special
+            .iter()
+            .map(|s| (s.kind, s.point.param))
+            .collect::<Vec<_>>()
+    );
+    let first = pds
+        .iter()
+        .min_by(|x, y| x.point.param.total_cmp(&y.point.param))
+        .unwrap();
+    let b2 =
+        gearopt::orbits::switch_at_period_doubling(&fam, first, [1.5, 2.1], &settings).unwrap();
+    let p = b2
+        .points
+        .iter()
+        .filter(|p| p.stable && (p.param - 1.75).abs() < 0.03)
+        .min_by(|x, y| (x.param - 1.75).abs().total_cmp(&(y.param - 1.75).abs()))
+        .expect("a stable 2T orbit near Omega1 = 1.75");
+    let sim = SimSettings {
+        transient: Transient::Auto,
+        transient_tol: 1e-12,
+        transient_cap_periods: 20_000,
+        measure_periods: 200,
+        ..fam.sim_settings(&base)
+    };
+    let r = simulate(
+        &train,
+        p.param,
+        0.0,
+        &sim,
+        &p.y0.map(|v| v * (1.0 + 1e-3)),
+        None,
+    )
+    .unwrap();
+    assert_eq!(
+        r.period,
+        gearopt::analysis::Period::Periodic(2),
+        "{:?}",
+        r.transient
+    );
+    for (k, got) in r.rms.to_array().iter().enumerate() {
+        let rel = (got - p.rms[k]).abs() / p.rms[k];
+        eprintln!(
+            "2T orbit at {}: dof {k} orbit {} vs simulate {got}: {rel:e}",
+            p.param, p.rms[k]
+        );
+        assert!(rel < 1e-6, "dof {k}: {got} vs {}", p.rms[k]);
+    }
+}
+
+#[test]
+fn cli_follow_doubling_adds_the_doubled_branches() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let o = gearopt_orbits(&[
+        "--omega1",
+        "1.5:2.1",
+        "--phi2",
+        "0",
+        "--no-sweep",
+        "--follow-doubling",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let pd: Vec<f64> = v["special"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["kind"] == "period-doubling")
+        .map(|s| s["omega1"].as_f64().unwrap())
+        .collect();
+    let doubled = v["doubled"].as_array().unwrap();
+    assert_eq!(doubled.len(), pd.len());
+    assert_eq!(pd.len(), 2);
+    for (d, w) in doubled.iter().zip(&pd) {
+        assert_eq!(d["period"], 2);
+        assert_eq!(d["from_omega1"].as_f64().unwrap(), *w);
+        assert!(d["points"].as_array().unwrap().len() > 10);
+    }
+    // From the lower period doubling (a regular pitchfork) the first orbit
+    // lies next to the bifurcation. (At the upper one the doubled branch
+    // turns at a fold 1e-5 from the period doubling, so its first orbit,
+    // 0.01 along the arclength, can lie further away in Omega1.)
+    let first = doubled[0]["points"][0]["omega1"].as_f64().unwrap();
+    assert!((first - pd[0]).abs() < 0.01, "{first} vs {}", pd[0]);
+    for f in [
+        "orbits_doubled_1.csv",
+        "orbits_doubled_1.svg",
+        "orbits_doubled_2.csv",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    // Without the flag there is no `doubled` key.
+    let o = gearopt_orbits(&[
+        "--omega1",
+        "1.5:2.1",
+        "--phi2",
+        "0",
+        "--no-sweep",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v.get("doubled").is_none());
+}

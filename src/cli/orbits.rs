@@ -67,6 +67,11 @@ pub struct Args {
     /// Skip the brute-force sweep.
     #[arg(long)]
     no_sweep: bool,
+    /// At each period doubling, switch onto the bifurcating branch of twice
+    /// the period and follow it over the range (`orbits_doubled_N.csv`,
+    /// `orbits_doubled_N.svg`, `doubled` in the JSON).
+    #[arg(long)]
+    follow_doubling: bool,
     /// Output folder for orbits.csv, orbits_special.csv, orbits.json and orbits.svg (created if missing).
     #[arg(long, default_value = "gearopt-out/orbits")]
     out: PathBuf,
@@ -169,6 +174,34 @@ struct Out<'a> {
     special: Vec<SpecialOut>,
     /// Omega1 intervals where two stable orbits coexist.
     coexistence: Vec<[f64; 2]>,
+    /// Branches of twice the period followed from the period doublings (`--follow-doubling`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    doubled: Vec<DoubledOut>,
+}
+
+#[derive(Serialize)]
+struct DoubledOut {
+    /// Omega1 of the period doubling it bifurcates from.
+    from_omega1: f64,
+    /// Orbit period in system periods.
+    period: u32,
+    end: BranchEnd,
+    points: Vec<PointOut>,
+    special: Vec<SpecialOut>,
+}
+
+fn specials_out(train: &GearTrain, b: &Branch<6>) -> Vec<SpecialOut> {
+    b.special
+        .iter()
+        .map(|s| SpecialOut {
+            kind: s.kind.name(),
+            omega1: s.point.param,
+            speed_rpm: speed_rpm(train, s.point.param),
+            after_point: s.after,
+            multipliers: s.point.multipliers.iter().map(|z| [z.re, z.im]).collect(),
+            rms: dofs(s.point.rms),
+        })
+        .collect()
 }
 
 fn point_out(train: &GearTrain, p: &BranchPoint<6>) -> PointOut {
@@ -455,6 +488,23 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         )?
     };
     pb.finish_and_clear();
+    // Branch switching at the period doublings.
+    let mut doubled: Vec<(f64, Branch<6>)> = Vec::new();
+    if a.follow_doubling {
+        for sp in branch
+            .special
+            .iter()
+            .filter(|s| s.kind == gearopt::orbits::Crossing::PeriodDoubling)
+        {
+            match gearopt::orbits::switch_at_period_doubling(&family, sp, range, &settings) {
+                Ok(b) => doubled.push((sp.point.param, b)),
+                Err(e) => super::output::errln!(
+                    "gearopt: warning: no branch of twice the period followed from the period doubling at Omega1 = {}: {e}",
+                    num(sp.point.param)
+                ),
+            }
+        }
+    }
 
     let coexist = coexistence(&branch);
     let out = Out {
@@ -465,19 +515,18 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         steps_per_period: family.n_p,
         end: branch.end,
         points: branch.points.iter().map(|p| point_out(&train, p)).collect(),
-        special: branch
-            .special
+        special: specials_out(&train, &branch),
+        coexistence: coexist.clone(),
+        doubled: doubled
             .iter()
-            .map(|s| SpecialOut {
-                kind: s.kind.name(),
-                omega1: s.point.param,
-                speed_rpm: speed_rpm(&train, s.point.param),
-                after_point: s.after,
-                multipliers: s.point.multipliers.iter().map(|z| [z.re, z.im]).collect(),
-                rms: dofs(s.point.rms),
+            .map(|(w, b)| DoubledOut {
+                from_omega1: *w,
+                period: 2 * a.period,
+                end: b.end,
+                points: b.points.iter().map(|p| point_out(&train, p)).collect(),
+                special: specials_out(&train, b),
             })
             .collect(),
-        coexistence: coexist.clone(),
     };
     write_output_with(&a.out.join("orbits.csv"), |w| {
         Ok(csv_branch(w, &train, &branch))
@@ -489,6 +538,24 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         Ok(super::output::json_to(w, &out))
     })?;
     plot(&a.out, &design.name, &train, &branch, &sweep_pts, a.period)?;
+    for (i, (w, b)) in doubled.iter().enumerate() {
+        write_output_with(&a.out.join(format!("orbits_doubled_{}.csv", i + 1)), |wr| {
+            Ok(csv_branch(wr, &train, b))
+        })?;
+        let svg = gearopt::report::orbits::orbits_figure(
+            &format!(
+                "{}: orbits of {} T_sys from the period doubling at Omega1 = {}",
+                design.name,
+                2 * a.period,
+                num(*w)
+            ),
+            speed_axis_label(&train),
+            &|x| speed_axis_value(&train, x),
+            b,
+            &[],
+        )?;
+        write_file(&a.out.join(format!("orbits_doubled_{}.svg", i + 1)), &svg)?;
+    }
     if a.json {
         return print_json(&out);
     }
@@ -587,6 +654,25 @@ fn print_text(
                     "  brute-force sweep {n}: no jump (RMS q1' changes by at most 10 % between neighbouring speeds)"
                 )?,
             }
+        }
+    }
+    for (i, d) in out.doubled.iter().enumerate() {
+        let unstable = d.points.iter().filter(|p| !p.stable).count();
+        outln!(
+            "  branch of {} T_sys from the period doubling at {}: {} orbits ({unstable} unstable), {} (files orbits_doubled_{}.*)",
+            d.period,
+            speed(train, d.from_omega1),
+            d.points.len(),
+            match d.end {
+                BranchEnd::Range => "left the range".to_string(),
+                BranchEnd::MaxPoints => "stopped at --max-points".to_string(),
+                BranchEnd::StepTooSmall { param } => format!("stopped at {}", speed(train, param)),
+                BranchEnd::NoStartOrbit { .. } => "no start orbit".to_string(),
+            },
+            i + 1
+        )?;
+        for s in &d.special {
+            outln!("    {:<16} at {}", s.kind, speed(train, s.omega1))?;
         }
     }
     Ok(())

@@ -637,8 +637,12 @@ pub fn monodromy_at<const N: usize, Fam: Family<N>>(
 /// `+1` twice (a branch point). The new branch leaves it along `v`: the
 /// first point is corrected at arclength `ds_init` along `v` made
 /// orthogonal to the period-`k` branch's tangent, so the corrector cannot
-/// fall back onto that branch; from there the branch is continued as any
-/// other (its first point is the first orbit off the bifurcation).
+/// fall back onto that branch to first order (a first point that one
+/// period k closes is rejected, and smaller steps and the other side are
+/// tried); from there the branch is continued as any other (its first point
+/// is the first orbit off the bifurcation). Continuation passes through
+/// branch points as through regular points: a doubled branch that ends on
+/// another period doubling may continue along the period-k orbits there.
 pub fn switch_at_period_doubling<const N: usize, Fam: Family<N>>(
     family: &Fam,
     pd: &SpecialPoint<N>,
@@ -742,8 +746,29 @@ pub fn switch_at_period_doubling<const N: usize, Fam: Family<N>>(
         tangent: d / norm,
         iterations: 0,
     };
-    let first = run
-        .at_arclength(&anchor, settings.ds_init)
-        .ok_or_else(|| no_switch("a period-2k orbit near the bifurcation"))?;
+    // The corrector may fall back onto the period-k branch where that curves
+    // strongly (it meets the hyperplane again at second order): accept only
+    // an orbit that one period k does not close, trying smaller steps and
+    // the other side.
+    let closes_in_k = |node: &Node<N>| -> bool {
+        let Ok(f) = family.flow(node.p) else {
+            return true;
+        };
+        evaluate(&f, &[node.xs[0]], steps_k, false).rel < 1e-6
+    };
+    let mut first = None;
+    'tries: for scale in [1.0, 0.1, 0.01] {
+        for sign in [1.0, -1.0] {
+            let mut anchor_s = anchor.clone();
+            anchor_s.tangent *= sign;
+            if let Some(node) = run.at_arclength(&anchor_s, scale * settings.ds_init)
+                && !closes_in_k(&node)
+            {
+                first = Some(node);
+                break 'tries;
+            }
+        }
+    }
+    let first = first.ok_or_else(|| no_switch("a period-2k orbit near the bifurcation"))?;
     Ok(trace(&mut run, first, p_range))
 }
