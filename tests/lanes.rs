@@ -358,9 +358,15 @@ fn group_sizes_cover_every_phasing() {
                 assert_eq!(g.iter().sum::<usize>(), n);
                 assert!(g.iter().all(|&k| (1..=isa.lanes()).contains(&k)));
                 // The fewest groups that fit, but at least `min_groups`.
-                assert_eq!(g.len(), n.div_ceil(isa.lanes()).max(min_groups.min(n)));
-                // Sizes as equal as possible, larger first.
-                assert!(g.windows(2).all(|w| w[0] >= w[1] && w[0] - w[1] <= 1));
+                let fewest = n.div_ceil(isa.lanes());
+                assert_eq!(g.len(), fewest.max(min_groups.min(n)));
+                if g.len() == fewest {
+                    // Full groups, then the remainder.
+                    assert!(g.iter().rev().skip(1).all(|&k| k == isa.lanes()));
+                } else {
+                    // Sizes as equal as possible, larger first.
+                    assert!(g.windows(2).all(|w| w[0] >= w[1] && w[0] - w[1] <= 1));
+                }
             }
         }
     }

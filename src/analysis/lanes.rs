@@ -96,13 +96,19 @@ impl Isa {
 }
 
 /// Split `n` simulations of one speed into groups for [`simulate_group`]:
-/// the fewest groups of at most `isa.lanes()`, but at least `min_groups`
-/// (at most `n`) so that that many threads have work, with sizes as equal
-/// as possible (larger first).
+/// full groups of `isa.lanes()` and the remainder as one group (which then
+/// runs in the narrowest kernel that holds it); when that gives fewer than
+/// `min_groups` (at most `n`) groups, so that not every thread has work,
+/// `min_groups` groups of sizes as equal as possible (larger first).
 pub fn group_sizes(n: usize, isa: Isa, min_groups: usize) -> Vec<usize> {
-    let g = n.div_ceil(isa.lanes()).max(min_groups.min(n));
-    if g == 0 {
-        return Vec::new();
+    let w = isa.lanes();
+    let g = min_groups.min(n);
+    if n.div_ceil(w) >= g {
+        let mut out = vec![w; n / w];
+        if !n.is_multiple_of(w) {
+            out.push(n % w);
+        }
+        return out;
     }
     (0..g).map(|k| n / g + usize::from(k < n % g)).collect()
 }
@@ -555,24 +561,27 @@ enum Stage {
 }
 
 /// One simulation moving between lane groups: its output slot, state and
-/// stage, and its window sums while in the window.
+/// stage, its window sums while in the window, and its excitation table
+/// once a group has built it (taken from the group's interleaved table
+/// when the simulation moves on; built afresh otherwise).
 struct Job {
     slot: usize,
     y: [f64; 6],
     stage: Stage,
     sums: Option<WindowSums>,
+    table: Option<Vec<Excitation>>,
 }
 
-/// What every group of one call shares: the run's constants and the
-/// scalar excitation table of each simulation.
+/// What every group of one call shares: the run's constants and the train
+/// of each simulation.
 struct Ctx<'a> {
     train: &'a GearTrain,
+    trains: &'a [&'a GearTrain],
     omega1: f64,
     phis: &'a [f64],
     settings: &'a SimSettings,
     plan: Plan,
     schedule: Schedule,
-    tables: Vec<Vec<Excitation>>,
     isa: Isa,
 }
 
@@ -622,26 +631,14 @@ fn run_lanes<const L: usize>(
     }
     let plan = Plan::new(train, omega1, settings).expect("checked above");
     let schedule = Schedule::new(&plan, settings, omega1);
-    let tables = phis
-        .iter()
-        .zip(&out)
-        .zip(trains)
-        .map(|((&p, o), t)| {
-            if o.is_none() {
-                excitation_table(t, omega1, p, &plan)
-            } else {
-                Vec::new()
-            }
-        })
-        .collect();
     let ctx = Ctx {
         train,
+        trains,
         omega1,
         phis,
         settings,
         plan,
         schedule,
-        tables,
         isa,
     };
     let mut jobs: Vec<Job> = (0..phis.len())
@@ -654,10 +651,12 @@ fn run_lanes<const L: usize>(
                 left: 0,
             },
             sums: None,
+            table: None,
         })
         .collect();
     let n_p = plan.n_p as u64;
-    let len = ctx.tables[jobs[0].slot].len() as u64;
+    // Rows of every table: the half steps of one system period.
+    let len = 2 * n_p * plan.sys_tp as u64;
     let mut j = ((2 * n_p * settings.start_offset_tp) % len) as usize;
     let mut steps = 0;
     let mut w = L;
@@ -688,14 +687,28 @@ fn run_group<const L: usize>(
 ) -> Vec<Job> {
     debug_assert!(!jobs.is_empty() && jobs.len() <= L);
     let n = jobs.len();
-    let who: [usize; L] = std::array::from_fn(|l| jobs[if l < n { l } else { 0 }].slot);
-    // Interleaved table of the lanes.
-    let rows = ctx.tables[who[0]].len();
+    // Interleaved table of the lanes, one scalar table at a time (kept
+    // scalar tables of all lanes would double the memory the kernel
+    // streams through); padding lanes copy lane 0.
+    let rows = 2 * ctx.plan.n_p as usize * ctx.plan.sys_tp as usize;
     let mut table: Vec<[[f64; L]; 8]> = vec![[[0.0; L]; 8]; rows];
-    for (l, &k) in who.iter().enumerate() {
-        for (row, ex) in table.iter_mut().zip(&ctx.tables[k]) {
+    let mut jobs = jobs;
+    for (l, job) in jobs.iter_mut().enumerate() {
+        let k = job.slot;
+        let t = job
+            .table
+            .take()
+            .unwrap_or_else(|| excitation_table(ctx.trains[k], ctx.omega1, ctx.phis[k], &ctx.plan));
+        for (row, ex) in table.iter_mut().zip(&t) {
             for c in 0..8 {
                 row[c][l] = ex[c];
+            }
+        }
+    }
+    for row in table.iter_mut() {
+        for c in 0..8 {
+            for l in n..L {
+                row[c][l] = row[c][0];
             }
         }
     }
@@ -825,11 +838,16 @@ fn run_group<const L: usize>(
                 .map(|l| {
                     let stage = std::mem::replace(&mut stages[l], Stage::Done);
                     let sums = matches!(stage, Stage::Window { .. }).then(|| sums.get_lane(l));
+                    let column = table
+                        .iter()
+                        .map(|row| std::array::from_fn(|c| row[c][l]))
+                        .collect();
                     Job {
                         slot: slots[l],
                         y: lane(&g.runner.y, l),
                         stage,
                         sums,
+                        table: Some(column),
                     }
                 })
                 .collect();

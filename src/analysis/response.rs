@@ -667,10 +667,12 @@ impl ResidualTracker {
         }
     }
 
-    /// Add the newest point.
-    pub(crate) fn push(&mut self, y: &[f64; 6]) {
+    /// Add the newest point. `distances: false` skips its distances, for a
+    /// point whose distances no later [`ResidualTracker::residual`] reads
+    /// (one more than `2 BLOCK` points before the last evaluation).
+    pub(crate) fn push(&mut self, y: &[f64; 6], distances: bool) {
         let k = self.total;
-        for p in 1..=self.max_p {
+        for p in (1..=self.max_p).take_while(|_| distances) {
             let lag = p * self.stride;
             if k < lag {
                 break;
@@ -849,7 +851,7 @@ impl TransientState {
     /// A transient starting from `y0`.
     pub(crate) fn new(s: &Schedule, y0: &[f64; 6]) -> Self {
         let mut points = ResidualTracker::new(s.max_p, s.rho, s.stride);
-        points.push(y0);
+        points.push(y0, true);
         TransientState {
             points,
             res: f64::INFINITY,
@@ -874,7 +876,10 @@ impl TransientState {
     /// stops on its residual, so only its final residual is evaluated.
     pub(crate) fn push(&mut self, s: &Schedule, y: &[f64; 6]) {
         self.done_tp += s.chunk_tp;
-        self.points.push(y);
+        // A fixed transient evaluates its residual once, at its end, on the
+        // distances of its last 2 BLOCK points only.
+        let left = (s.cap_tp - self.done_tp.min(s.cap_tp)) / s.chunk_tp;
+        self.points.push(y, s.auto || left < 2 * BLOCK as u64);
         if s.auto || self.done_tp >= s.cap_tp {
             (self.res, self.res_p) = self.points.residual();
         }
@@ -1322,7 +1327,7 @@ mod tests {
                 if k == 150 {
                     y[2] = f64::NAN;
                 }
-                t.push(&y);
+                t.push(&y, true);
                 window.push_back(y);
                 if window.len() > keep {
                     window.pop_front();
