@@ -46,10 +46,19 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     let start = std::time::Instant::now();
     let steps0 = rk4_steps_taken();
     let sims = AtomicU64::new(0);
-    let r = check_design(&design, &train, &settings, &|n| {
-        sims.fetch_add(n, Ordering::Relaxed);
-        pb.inc(n)
-    })?;
+    // The jump speeds of the periodic response over the band (as drawn)
+    // run beside the check: the branch is one sequential continuation, and
+    // the check leaves a core idle in its sequential phases (Brent's steps).
+    let (r, branch) = rayon::join(
+        || {
+            check_design(&design, &train, &settings, &|n| {
+                sims.fetch_add(n, Ordering::Relaxed);
+                pb.inc(n)
+            })
+        },
+        || gearopt::report::orbits::band_branch(&design, &train, &settings),
+    );
+    let r = r?;
     pb.finish_and_clear();
     if !quiet {
         errln!(
@@ -62,8 +71,6 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
             work.steps as f64
         );
     }
-    // Jump speeds of the periodic response over the band (as drawn).
-    let branch = gearopt::report::orbits::band_branch(&design, &train, &settings);
     if a.json {
         #[derive(serde::Serialize)]
         struct Jumps {
