@@ -133,14 +133,7 @@ pub fn bifurcation(
     } else {
         vec![1; values.len()]
     };
-    let starts: Vec<usize> = sizes
-        .iter()
-        .scan(0, |a, &n| {
-            let k = *a;
-            *a += n;
-            Some(k)
-        })
-        .collect();
+    let starts = lanes::group_starts(&sizes);
     let groups: Vec<Vec<BifurcationPoint>> = starts
         .par_iter()
         .zip(&sizes)
@@ -158,37 +151,49 @@ pub fn bifurcation(
             } else {
                 lanes::simulate_group_of(&trains, w, &phis, &sim, &vec![*y0; n], isa)?
             };
-            let mut out = Vec::with_capacity(n);
-            for ((&v, (t, w, p)), r) in vals.iter().zip(&runs).zip(results) {
-                let r = r?;
-                let (lle, half) = match s.lyapunov_periods {
-                    Some(n) => {
-                        let n_p = r.steps_per_period;
-                        // Continue from the end of the window: already on the attractor.
-                        let l =
-                            super::lyapunov::gear_lyapunov(t, *w, *p, n_p, &r.final_state, 0, n)?;
-                        (Some(l.lle), Some(l.lle_second_half))
-                    }
-                    None => (None, None),
-                };
-                progress(1);
-                out.push(BifurcationPoint {
-                    value: v,
-                    omega1: *w,
-                    phi2: *p,
-                    period: r.period,
-                    poincare_q1: r.poincare.iter().skip(1).map(|y| y[0]).collect(),
-                    poincare_q2: r.poincare.iter().skip(1).map(|y| y[1]).collect(),
-                    transient_periods: r.transient.periods,
-                    converged: r.transient.converged,
-                    lle,
-                    lle_second_half: half,
-                });
-            }
-            Ok(out)
+            vals.iter()
+                .zip(&runs)
+                .zip(results)
+                .map(|((&v, (t, w, p)), r)| point_of(v, t, *w, *p, &r?, s, progress))
+                .collect::<Result<Vec<_>>>()
         })
         .collect::<Result<_>>()?;
     Ok(groups.into_iter().flatten().collect())
+}
+
+/// The column of value `v` from its run `r` of train `t` at `(w, p)`, with
+/// the Lyapunov exponent continued from the window's end when asked for.
+fn point_of(
+    v: f64,
+    t: &GearTrain,
+    w: f64,
+    p: f64,
+    r: &super::response::Response,
+    s: &BifurcationSettings,
+    progress: Progress,
+) -> Result<BifurcationPoint> {
+    let (lle, half) = match s.lyapunov_periods {
+        Some(n) => {
+            let n_p = r.steps_per_period;
+            // Continue from the end of the window: already on the attractor.
+            let l = super::lyapunov::gear_lyapunov(t, w, p, n_p, &r.final_state, 0, n)?;
+            (Some(l.lle), Some(l.lle_second_half))
+        }
+        None => (None, None),
+    };
+    progress(1);
+    Ok(BifurcationPoint {
+        value: v,
+        omega1: w,
+        phi2: p,
+        period: r.period,
+        poincare_q1: r.poincare.iter().skip(1).map(|y| y[0]).collect(),
+        poincare_q2: r.poincare.iter().skip(1).map(|y| y[1]).collect(),
+        transient_periods: r.transient.periods,
+        converged: r.transient.converged,
+        lle,
+        lle_second_half: half,
+    })
 }
 
 /// [`bifurcation`] with one scalar simulation per value: the reference the
@@ -214,28 +219,7 @@ pub fn bifurcation_scalar(
                 ..s.sim
             };
             let r = simulate(&t, w, p, &sim, y0, None)?;
-            let (lle, half) = match s.lyapunov_periods {
-                Some(n) => {
-                    let n_p = r.steps_per_period;
-                    // Continue from the end of the window: already on the attractor.
-                    let l = super::lyapunov::gear_lyapunov(&t, w, p, n_p, &r.final_state, 0, n)?;
-                    (Some(l.lle), Some(l.lle_second_half))
-                }
-                None => (None, None),
-            };
-            progress(1);
-            Ok(BifurcationPoint {
-                value: v,
-                omega1: w,
-                phi2: p,
-                period: r.period,
-                poincare_q1: r.poincare.iter().skip(1).map(|y| y[0]).collect(),
-                poincare_q2: r.poincare.iter().skip(1).map(|y| y[1]).collect(),
-                transient_periods: r.transient.periods,
-                converged: r.transient.converged,
-                lle,
-                lle_second_half: half,
-            })
+            point_of(v, &t, w, p, &r, s, progress)
         })
         .collect()
 }

@@ -113,6 +113,18 @@ pub fn group_sizes(n: usize, isa: Isa, min_groups: usize) -> Vec<usize> {
     (0..g).map(|k| n / g + usize::from(k < n % g)).collect()
 }
 
+/// Index of the first simulation of each group of `sizes`.
+pub fn group_starts(sizes: &[usize]) -> Vec<usize> {
+    sizes
+        .iter()
+        .scan(0, |next, &n| {
+            let k = *next;
+            *next += n;
+            Some(k)
+        })
+        .collect()
+}
+
 /// Simulate up to 8 phasings (cycles) of one speed Omega1: one phasing by
 /// the scalar [`simulate`] (a lane kernel with one real lane is slower),
 /// more with [`simulate_lanes`] at 4 lanes (up to 4 phasings) or 8. See

@@ -5,9 +5,10 @@
 //! continuation lines, run on rayon's pool and are collected in input order,
 //! so the output does not depend on the number of threads.
 //!
-//! Independent points with a fixed transient run in SIMD lanes
-//! ([`super::lanes`]): the phasings of one speed are grouped into lanes and
-//! rayon runs the groups. The results are bit-identical to one scalar
+//! Every point runs in SIMD lanes ([`super::lanes`]): the phasings of one
+//! speed are grouped into lanes (continuation lines walk the speeds
+//! together, each lane from its own previous state) and rayon runs the
+//! groups. The results are bit-identical to one scalar
 //! simulation per point ([`sweep_scalar`]), so the output does not depend on
 //! the lane count or the instruction set either.
 
@@ -170,8 +171,9 @@ fn line(
 /// from `y0` at the lowest speed, the run-down from the run-up's last state
 /// at the highest speed, as a vehicle runs the band up and back down.
 ///
-/// Independent points with a fixed transient ([`lanes::applies`]) run in SIMD
-/// lanes, with results bit-identical to [`sweep_scalar`].
+/// The points of one speed run in SIMD lanes (independent points, or the
+/// continuation lines of several phasings walking the speeds together),
+/// with results bit-identical to [`sweep_scalar`].
 pub fn sweep(
     train: &GearTrain,
     omegas: &[f64],
@@ -322,14 +324,7 @@ fn continuation_lanes(
 ) -> Result<Vec<SweepPoint>> {
     let isa = Isa::detect();
     let sizes = lanes::group_sizes(phis.len(), isa, rayon::current_num_threads());
-    let starts: Vec<usize> = sizes
-        .iter()
-        .scan(0, |s, &n| {
-            let k = *s;
-            *s += n;
-            Some(k)
-        })
-        .collect();
+    let starts = lanes::group_starts(&sizes);
     let per_group: Vec<Vec<Result<Vec<SweepPoint>>>> = starts
         .par_iter()
         .zip(&sizes)
