@@ -802,7 +802,13 @@ pub fn design_review_with_check(
     stem: &str,
     progress: Progress,
 ) -> Result<(Vec<OutputFile>, CheckReport)> {
-    let check = check_design(design, train, settings, progress)?;
+    // The band's periodic-orbit branch (one sequential continuation) runs
+    // beside the check, which leaves a core idle in its sequential phases.
+    let (check, orbits) = rayon::join(
+        || check_design(design, train, settings, progress),
+        || super::orbits::review_section(design, train, settings, stem),
+    );
+    let check = check?;
     let mut md = String::new();
     let _ = writeln!(md, "# Design review: {}\n", super::md_text(&design.name));
     let _ = writeln!(md, "## Decision\n\n{}\n", check.decision);
@@ -832,7 +838,7 @@ pub fn design_review_with_check(
         "## Operating band and resonances\n\n{}",
         resonance_section(&check)
     );
-    let (jumps, orbit_fig) = super::orbits::review_section(design, train, settings, stem)?;
+    let (jumps, orbit_fig) = orbits?;
     let _ = writeln!(md, "## Jumps and coexisting solutions\n\n{jumps}");
     let (sec, mut files) = candidate_section(design, train, &check, &format!("{stem}_"))?;
     files.extend(orbit_fig);
