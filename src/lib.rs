@@ -19,6 +19,7 @@ pub mod phasing;
 pub mod plausibility;
 pub mod rating;
 pub mod report;
+pub mod shard;
 pub mod solve;
 pub mod stiffness;
 

@@ -65,7 +65,7 @@ impl Param {
 }
 
 /// One column of a bifurcation diagram.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct BifurcationPoint {
     /// Parameter value.
     pub value: f64,

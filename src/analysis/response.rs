@@ -120,8 +120,32 @@ impl Serialize for Period {
     }
 }
 
+impl std::str::FromStr for Period {
+    type Err = String;
+
+    /// The [`Display`](std::fmt::Display) form: `3T`, `aperiodic`, `undetermined`.
+    fn from_str(t: &str) -> std::result::Result<Self, String> {
+        match t {
+            "aperiodic" => Ok(Period::Aperiodic),
+            "undetermined" => Ok(Period::Undetermined),
+            _ => t
+                .strip_suffix('T')
+                .and_then(|n| n.parse().ok())
+                .map(Period::Periodic)
+                .ok_or_else(|| format!("not a period label: {t:?}")),
+        }
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Period {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let t = String::deserialize(d)?;
+        t.parse().map_err(serde::de::Error::custom)
+    }
+}
+
 /// Per-DOF statistic of `[q1, q2, q3, q1', q2', q3']`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct Dofs {
     /// Stage-1 dynamic transmission error `q1`.
     pub q1: f64,

@@ -17,10 +17,10 @@ use super::response::{Dofs, Period, Response, SimSettings, simulate};
 use crate::error::{Error, Result};
 use crate::model::GearTrain;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// How consecutive frequencies are started.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Direction {
     /// Every point starts from the design's initial state.
@@ -56,7 +56,7 @@ impl Sweep {
 }
 
 /// One point of a sweep: the response summary that sweeps report.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepPoint {
     /// Stage-1 dimensionless mesh frequency.
     pub omega1: f64,
@@ -370,7 +370,7 @@ fn continuation_lanes(
 }
 
 /// Best and worst phasing at one speed, per measure.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DeclineMeasure {
     /// Largest value over the phasing grid.
     pub max: f64,
@@ -416,7 +416,7 @@ impl DeclineMeasure {
 }
 
 /// Phasing benefit at one speed, for each of the six RMS values.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Decline {
     /// Stage-1 dimensionless mesh frequency.
     pub omega1: f64,

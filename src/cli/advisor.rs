@@ -12,7 +12,7 @@ use gearopt::design::enumerate::{
     estimate_sets,
 };
 use gearopt::design::recommend::{RecommendSettings, recommend};
-use gearopt::input::{BUILTIN_EV_REDUCER, load_design_with, parse_design_with};
+use gearopt::input::{BUILTIN_EV_REDUCER, parse_design_with};
 use gearopt::report::recommendation::{ReportMeta, recommendation_report};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -298,7 +298,7 @@ struct Out<'a> {
 pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
     let (dir, stem) = split_md(&a.out)?;
     let base = match &a.design {
-        Some(p) => load_design_with(p, &a.set.set)
+        Some(p) => super::load_design_text_with(p, &a.set.set)?
             .with_context(|| format!("design file {}", p.display()))?,
         None => parse_design_with(
             BUILTIN_EV_REDUCER,

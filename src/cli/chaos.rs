@@ -80,6 +80,8 @@ pub struct BifurcationArgs {
     dry_run: bool,
     #[command(flatten)]
     budget: BudgetArgs,
+    #[command(flatten)]
+    shard: super::shard::ShardArgs,
 }
 
 /// Flags of `gearopt portrait`.
@@ -273,16 +275,45 @@ pub fn run_bifurcation(a: BifurcationArgs, quiet: bool) -> Result<()> {
         threads(),
     )?;
     out_dir(&a.out)?;
-    let pb = progress_bar(values.len() as u64, quiet, "bifurcation");
-    let mut points = bifurcation(
-        &train,
-        param(a.param),
-        &values,
-        &s,
-        &design.initial_state,
-        &|n| pb.inc(n),
-    )?;
+    // Work items: the parameter values, each costed as its own diagram.
+    let costs = values
+        .iter()
+        .map(|v| {
+            let one = std::slice::from_ref(v);
+            let w = bifurcation_work(
+                &train,
+                param(a.param),
+                one,
+                &s,
+                1,
+                PointBytes { held: 0, output: 0 },
+            )?;
+            Ok(w.steps as f64)
+        })
+        .collect::<Result<Vec<f64>>>()?;
+    let mine = super::shard::share(&a.shard, &costs)?;
+    let pb = progress_bar(mine.len() as u64, quiet, "bifurcation");
+    let study = super::shard::Study {
+        command: "bifurcation",
+        dir: &a.out,
+        costs,
+        min_chunk: 8 * threads(),
+    };
+    let outcome = super::shard::run(&a.shard, study, quiet, |r| {
+        Ok(bifurcation(
+            &train,
+            param(a.param),
+            &values[r],
+            &s,
+            &design.initial_state,
+            &|n| pb.inc(n),
+        )?)
+    })?;
     pb.finish_and_clear();
+    let mut points = match outcome {
+        super::shard::Outcome::All(points) => points,
+        super::shard::Outcome::Part => return Ok(()),
+    };
     if a.param == ParamArg::SpeedRpm {
         for p in &mut points {
             p.value = speed_rpm(&train, p.omega1).unwrap_or(p.value);

@@ -8,12 +8,14 @@ mod chaos;
 mod check;
 mod common;
 mod init;
+mod merge;
 mod orbits;
 mod output;
 mod phasing;
 mod plots;
 mod report;
 mod reproduce;
+mod shard;
 mod signals;
 mod simulate;
 mod stiffness;
@@ -22,7 +24,7 @@ mod sweep;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use common::SetArgs;
-use gearopt::input::{BUILTIN_PAPER_DESIGN, Design, load_design_with, parse_design_with};
+use gearopt::input::{BUILTIN_PAPER_DESIGN, Design, parse_design_with};
 use std::path::Path;
 
 /// Tooth numbers and mesh phasing of two-stage spur reducers.
@@ -73,6 +75,8 @@ enum Command {
     Report(report::Args),
     /// Regenerate the reproduction of the paper's study (Markdown report with SVG figures).
     Reproduce(reproduce::Args),
+    /// Join the part files of a sharded run (`--shard K/N`) into the outputs the unsharded run writes.
+    Merge(merge::Args),
 }
 
 /// An error caused by the user's input (exit code 2), with its message.
@@ -132,6 +136,7 @@ fn run_command(cli: Cli) -> Result<()> {
         Command::Report(a) => report::run(a, cli.quiet),
         Command::Enumerate(a) => advisor::run_enumerate(a),
         Command::Recommend(a) => advisor::run_recommend(a, cli.quiet),
+        Command::Merge(a) => merge::run(a, cli.quiet),
     }
 }
 
@@ -174,7 +179,7 @@ fn design_or(path: Option<&Path>, set: &SetArgs, builtin: &str, name: &str) -> R
     let origin = format!("<{name}>");
     let (loaded, what) = match path {
         Some(p) => (
-            load_design_with(p, &set.set),
+            load_design_text_with(p, &set.set)?,
             format!("design file {}", p.display()),
         ),
         None => (
@@ -207,6 +212,22 @@ fn design_or(path: Option<&Path>, set: &SetArgs, builtin: &str, name: &str) -> R
     })?;
     plausible(&design, &what, false)?;
     Ok(design)
+}
+
+/// Read the design file `path` (from the parts in a merge, see
+/// [`shard::design_text`]) and parse it with the overrides: the parse
+/// result, or the read error.
+pub(crate) fn load_design_text_with(
+    p: &Path,
+    set: &[gearopt::input::DesignOverride],
+) -> Result<gearopt::Result<Design>> {
+    match shard::design_text(p) {
+        Ok(text) => Ok(parse_design_with(&text, p, set)),
+        Err(e) => match e.downcast::<gearopt::Error>() {
+            Ok(ge) => Ok(Err(ge)),
+            Err(e) => Err(e),
+        },
+    }
 }
 
 /// Write `text` to the output `path` (atomically for a regular file, in

@@ -30,6 +30,13 @@ pub struct Args {
 
 /// The command line as typed, for report footers (program name normalised).
 pub fn command_line() -> String {
+    if let Some(argv) = super::shard::merge_argv() {
+        // A merge writes what the recorded command line would have.
+        return std::iter::once("gearopt")
+            .chain(argv.iter().map(String::as_str))
+            .collect::<Vec<_>>()
+            .join(" ");
+    }
     let mut args = std::env::args();
     args.next();
     // Presentation-only flags do not change the result (nor its hash).

@@ -4,6 +4,7 @@
 use super::budget::{BudgetArgs, print_dry_run, threads};
 use super::common::{NumericsArgs, SetArgs, SpeedRangeArgs, parse_range, progress_bar, speed_rpm};
 use super::output::{num, outln, print_json, write_output_with};
+use super::shard::{Outcome, ShardArgs, Study};
 use super::{design_or_builtin, input_error};
 use anyhow::Result;
 use gearopt::analysis::sweep::{Decline, Direction, Sweep, SweepPoint, decline, sweep};
@@ -55,6 +56,8 @@ pub struct Args {
     dry_run: bool,
     #[command(flatten)]
     budget: BudgetArgs,
+    #[command(flatten)]
+    shard: ShardArgs,
 }
 
 /// Flags of `gearopt decline`.
@@ -81,6 +84,8 @@ pub struct DeclineArgs {
     json: bool,
     #[command(flatten)]
     budget: BudgetArgs,
+    #[command(flatten)]
+    shard: ShardArgs,
 }
 
 /// Approximate bytes per sweep point: the point held (the CSV, the table
@@ -119,6 +124,51 @@ fn sweep_estimate(
             CSV_POINT_BYTES + text,
         ),
     )?)
+}
+
+/// Estimated RK4 steps of one simulation at each speed (the cost of a
+/// work item for `--shard`).
+pub(crate) fn speed_costs(
+    train: &GearTrain,
+    omegas: &[f64],
+    settings: &gearopt::analysis::SimSettings,
+) -> Result<Vec<f64>> {
+    let planner = gearopt::analysis::budget::Planner::new(train);
+    omegas
+        .iter()
+        .map(|&w| Ok(planner.simulation(w, settings)?.steps as f64))
+        .collect()
+}
+
+/// The item range `r` of a `phis x speeds` grid (phi2-major, `speeds` per
+/// row) as rectangles `(phi2 range, speed range)` in item order: a cut
+/// first row, the whole rows, a cut last row.
+fn rectangles(
+    r: std::ops::Range<usize>,
+    speeds: usize,
+) -> Vec<(std::ops::Range<usize>, std::ops::Range<usize>)> {
+    let mut out = Vec::new();
+    if r.is_empty() {
+        return out;
+    }
+    let (k0, i0) = (r.start / speeds, r.start % speeds);
+    let (k1, i1) = (r.end / speeds, r.end % speeds);
+    if k0 == k1 {
+        out.push((k0..k0 + 1, i0..i1));
+        return out;
+    }
+    let mut first_full = k0;
+    if i0 > 0 {
+        out.push((k0..k0 + 1, i0..speeds));
+        first_full += 1;
+    }
+    if first_full < k1 {
+        out.push((first_full..k1, 0..speeds));
+    }
+    if i1 > 0 {
+        out.push((k1..k1 + 1, 0..i1));
+    }
+    out
 }
 
 /// Create the `--out` folder and check that it takes files, before the
@@ -228,18 +278,65 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         ),
         threads(),
     )?;
-    let total = work.simulations;
     out_dir(&a.out)?;
-    let pb = progress_bar(total, quiet, "sweep");
-    let points = sweep(
-        &train,
-        &omegas,
-        &phis,
-        mode,
-        &settings,
-        &design.initial_state,
-        &|n| pb.inc(n),
-    )?;
+    // Work items: one continuation chain per phi2 (its lines must run in
+    // order), or one independent point, phi2-major as the output.
+    let per_speed = speed_costs(&train, &omegas, &settings)?;
+    let line_cost: f64 = per_speed.iter().sum::<f64>() * lines as f64;
+    let continuation = mode != Sweep::Independent;
+    let costs: Vec<f64> = if continuation {
+        vec![line_cost; phis.len()]
+    } else {
+        phis.iter()
+            .flat_map(|_| per_speed.iter().copied())
+            .collect()
+    };
+    let mine = super::shard::share(&a.shard, &costs)?;
+    let sims_per_item = if continuation {
+        (omegas.len() * lines) as u64
+    } else {
+        1
+    };
+    let pb = progress_bar(mine.len() as u64 * sims_per_item, quiet, "sweep");
+    let study = Study {
+        command: "sweep",
+        dir: &a.out,
+        costs,
+        min_chunk: 8 * threads() * if continuation { 1 } else { 8 },
+    };
+    let run_part = |r: std::ops::Range<usize>| -> Result<Vec<Vec<SweepPoint>>> {
+        let y0 = &design.initial_state;
+        let progress = |n| pb.inc(n);
+        if continuation {
+            let pts = sweep(&train, &omegas, &phis[r], mode, &settings, y0, &progress)?;
+            Ok(pts
+                .chunks(omegas.len() * lines)
+                .map(<[SweepPoint]>::to_vec)
+                .collect())
+        } else {
+            let mut out = Vec::with_capacity(r.len());
+            for (pr, or) in rectangles(r, omegas.len()) {
+                let pts = sweep(
+                    &train,
+                    &omegas[or],
+                    &phis[pr],
+                    Sweep::Independent,
+                    &settings,
+                    y0,
+                    &progress,
+                )?;
+                out.extend(pts.into_iter().map(|p| vec![p]));
+            }
+            Ok(out)
+        }
+    };
+    let points: Vec<SweepPoint> = match super::shard::run(&a.shard, study, quiet, run_part)? {
+        Outcome::All(items) => items.into_iter().flatten().collect(),
+        Outcome::Part => {
+            pb.finish_and_clear();
+            return Ok(());
+        }
+    };
     pb.finish_and_clear();
     write_output_with(&a.out.join("sweep.csv"), |w| {
         Ok(sweep_csv(w, &train, &points))
@@ -443,10 +540,35 @@ pub fn run_decline(a: DeclineArgs, quiet: bool) -> Result<()> {
         threads(),
     )?;
     out_dir(&a.out)?;
-    let pb = progress_bar((omegas.len() * n) as u64, quiet, "decline");
-    let rows = decline(&train, &omegas, n, &settings, &design.initial_state, &|k| {
-        pb.inc(k)
-    })?;
+    // Work items: the speeds (each with its whole phasing grid).
+    let costs: Vec<f64> = speed_costs(&train, &omegas, &settings)?
+        .into_iter()
+        .map(|c| c * n as f64)
+        .collect();
+    let mine = super::shard::share(&a.shard, &costs)?;
+    let pb = progress_bar((mine.len() * n) as u64, quiet, "decline");
+    let study = Study {
+        command: "decline",
+        dir: &a.out,
+        costs,
+        min_chunk: 2 * threads(),
+    };
+    let rows = match super::shard::run(&a.shard, study, quiet, |r| {
+        Ok(decline(
+            &train,
+            &omegas[r],
+            n,
+            &settings,
+            &design.initial_state,
+            &|k| pb.inc(k),
+        )?)
+    })? {
+        Outcome::All(rows) => rows,
+        Outcome::Part => {
+            pb.finish_and_clear();
+            return Ok(());
+        }
+    };
     pb.finish_and_clear();
     write_output_with(&a.out.join("decline.csv"), |w| {
         Ok(decline_csv(w, &train, &rows))
@@ -518,4 +640,27 @@ pub fn run_decline(a: DeclineArgs, quiet: bool) -> Result<()> {
         )?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::rectangles;
+
+    #[test]
+    fn rectangles_cover_an_item_range_in_order() {
+        for speeds in 1..6 {
+            let n = 4 * speeds;
+            for a in 0..=n {
+                for b in a..=n {
+                    let items: Vec<usize> = rectangles(a..b, speeds)
+                        .into_iter()
+                        .flat_map(|(pr, or)| {
+                            pr.flat_map(move |k| or.clone().map(move |i| k * speeds + i))
+                        })
+                        .collect();
+                    assert_eq!(items, (a..b).collect::<Vec<_>>(), "{a}..{b}, {speeds}");
+                }
+            }
+        }
+    }
 }
