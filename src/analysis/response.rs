@@ -19,7 +19,7 @@ use serde::Serialize;
 use std::f64::consts::PI;
 
 /// Steps per stage-1 mesh period `Tp`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum StepsPerPeriod {
     /// Exactly this many.
@@ -31,7 +31,7 @@ pub enum StepsPerPeriod {
 }
 
 /// Transient length before the measurement window.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Transient {
     /// This many `Tp`, rounded up to whole system periods.
@@ -43,7 +43,7 @@ pub enum Transient {
 }
 
 /// Settings of one simulation.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct SimSettings {
     /// Step control.
     pub steps_per_period: StepsPerPeriod,

@@ -11,7 +11,7 @@ use gearopt::design::enumerate::{
     BYTES_PER_SET, BYTES_PER_SORTED_SET, EnumerateSettings, MAX_TEETH, Rational, enumerate_sorted,
     estimate_sets,
 };
-use gearopt::design::recommend::{RecommendSettings, recommend};
+use gearopt::design::recommend::{Prepared, RecommendSettings};
 use gearopt::input::{BUILTIN_EV_REDUCER, parse_design_with};
 use gearopt::report::recommendation::{ReportMeta, recommendation_report};
 use serde::Serialize;
@@ -23,6 +23,14 @@ pub struct EnumArgs {
     /// Target overall ratio I = (z2/z1)(z4/z3), a decimal (kept exact).
     #[arg(long, allow_negative_numbers = true)]
     ratio: String,
+    #[command(flatten)]
+    filters: EnumFilters,
+}
+
+/// Enumeration filters (every flag of [`EnumArgs`] but the ratio; `study`
+/// takes them with its list of ratios).
+#[derive(Debug, Clone, clap::Args)]
+pub struct EnumFilters {
     /// Relative tolerance on the ratio, a decimal in [0, 1).
     #[arg(long, default_value = "0.01", allow_negative_numbers = true)]
     tolerance: String,
@@ -54,6 +62,19 @@ impl EnumArgs {
     /// Checked enumeration settings; errors name the flag, the value and
     /// the valid range.
     pub fn settings(&self) -> Result<EnumerateSettings> {
+        self.filters.settings(&self.ratio)
+    }
+
+    /// The filters in words, for reports.
+    pub fn words(&self) -> String {
+        self.filters.words(&self.ratio)
+    }
+}
+
+impl EnumFilters {
+    /// Checked enumeration settings for target `ratio` (a decimal as
+    /// typed); errors name the flag, the value and the valid range.
+    pub fn settings(&self, ratio: &str) -> Result<EnumerateSettings> {
         const DIGITS: &str = "(at most 15 significant digits)";
         let decimal = |flag: &str, text: &str, range: &str| {
             Rational::parse_decimal(flag, text).map_err(|_| {
@@ -62,8 +83,7 @@ impl EnumArgs {
                 ))
             })
         };
-        let mut s =
-            EnumerateSettings::new(decimal("ratio", &self.ratio, "a decimal > 0 such as 2.57")?);
+        let mut s = EnumerateSettings::new(decimal("ratio", ratio, "a decimal > 0 such as 2.57")?);
         s.tolerance = decimal(
             "tolerance",
             &self.tolerance,
@@ -85,7 +105,7 @@ impl EnumArgs {
             // The settings name their fields; say which flag held the value.
             let flag = match &e {
                 gearopt::Error::Invalid { field, .. } => match field.as_str() {
-                    "ratio" => Some(format!("--ratio {}", self.ratio)),
+                    "ratio" => Some(format!("--ratio {ratio}")),
                     "tolerance" => Some(format!("--tolerance {}", self.tolerance)),
                     "teeth" => Some(format!("--teeth {}", self.teeth)),
                     "stage_ratio" => Some(format!("--stage-ratio {}", self.stage_ratio)),
@@ -104,11 +124,11 @@ impl EnumArgs {
         Ok(s)
     }
 
-    /// The filters in words, for reports.
-    pub fn words(&self) -> String {
+    /// The filters in words, for reports, with the target `ratio`.
+    pub fn words(&self, ratio: &str) -> String {
         format!(
             "ratio {} +/- {} (relative), teeth {}, stage ratios {}, undercut {}, contact ratio >= {}",
-            self.ratio,
+            ratio,
             self.tolerance,
             self.teeth.replace(':', ".."),
             self.stage_ratio.replace(':', ".."),
@@ -148,7 +168,7 @@ const JSON_SET_BYTES: u64 = 470;
 
 /// Estimated work of enumerating `s`: the sets, their sort keys (twice,
 /// for the vector's growth) and, with `records`, every full record.
-fn enumerate_work(s: &EnumerateSettings, records: bool) -> Result<Work> {
+pub(crate) fn enumerate_work(s: &EnumerateSettings, records: bool) -> Result<Work> {
     let sets = estimate_sets(s)?.ceil() as u64;
     let n = u64::from(s.teeth.1 - s.teeth.0 + 1);
     let per = 2 * BYTES_PER_SORTED_SET + if records { BYTES_PER_SET } else { 0 };
@@ -161,10 +181,17 @@ fn enumerate_work(s: &EnumerateSettings, records: bool) -> Result<Work> {
 
 /// The enumeration flags that set the size of the enumeration, for messages.
 fn enumeration_words(e: &EnumArgs) -> String {
-    format!(
-        "enumeration of --ratio {} --tolerance {} --teeth {} --stage-ratio {}",
-        e.ratio, e.tolerance, e.teeth, e.stage_ratio
-    )
+    e.filters.enumeration_words(&e.ratio)
+}
+
+impl EnumFilters {
+    /// The flags that set the size of the enumeration of `ratio`, for messages.
+    pub fn enumeration_words(&self, ratio: &str) -> String {
+        format!(
+            "enumeration of --ratio {ratio} --tolerance {} --teeth {} --stage-ratio {}",
+            self.tolerance, self.teeth, self.stage_ratio
+        )
+    }
 }
 
 /// Run `gearopt enumerate`.
@@ -281,6 +308,8 @@ pub struct RecommendArgs {
     dry_run: bool,
     #[command(flatten)]
     budget: BudgetArgs,
+    #[command(flatten)]
+    shard: super::shard::ShardArgs,
 }
 
 #[derive(Serialize)]
@@ -294,26 +323,44 @@ struct Out<'a> {
     candidates: &'a [gearopt::design::recommend::Candidate],
 }
 
-/// Run `gearopt recommend`.
-pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
-    let (dir, stem) = split_md(&a.out)?;
-    let base = match &a.design {
-        Some(p) => super::load_design_text_with(p, &a.set.set)?
+/// The base design of `recommend` and `study`: the file (with the `--set`
+/// overrides) or the built-in EV reducer, checked for plausibility
+/// strictly unless `allow_implausible`.
+pub(crate) fn load_base(
+    design: Option<&Path>,
+    set: &super::common::SetArgs,
+    allow_implausible: bool,
+) -> Result<gearopt::input::Design> {
+    let base = match design {
+        Some(p) => super::load_design_text_with(p, &set.set)?
             .with_context(|| format!("design file {}", p.display()))?,
         None => parse_design_with(
             BUILTIN_EV_REDUCER,
             Path::new("<built-in EV reducer>"),
-            &a.set.set,
+            &set.set,
         )?,
     };
     super::plausible(
         &base,
-        &match &a.design {
+        &match design {
             Some(p) => format!("base design {}", p.display()),
             None => "built-in EV reducer".to_string(),
         },
-        !a.allow_implausible,
+        !allow_implausible,
     )?;
+    Ok(base)
+}
+
+/// Run `gearopt recommend`.
+pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
+    // A shard writes only its part: `--out` may then name the folder.
+    let sharding = a.shard.shard.is_some();
+    let (dir, stem) = if sharding && a.out.extension().is_none_or(|e| e != "md") {
+        (a.out.clone(), String::new())
+    } else {
+        split_md(&a.out)?
+    };
+    let base = load_base(a.design.as_deref(), &a.set, a.allow_implausible)?;
     let settings = RecommendSettings {
         enumerate: a.e.settings()?,
         pool: a.pool as usize,
@@ -341,16 +388,44 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
         ),
         threads(),
     )?;
-    out_md(&a.out, &dir)?;
+    if sharding {
+        super::output::check_dir("--out", &dir)?;
+    } else {
+        out_md(&a.out, &dir)?;
+    }
     // The simulations depend on the sizing loop and the grid refinement of
     // every set: stages and counts, not a bar with a guessed total.
     let pb = spinner(quiet, "recommend: enumerating and sizing tooth sets");
-    let rec = recommend(&base, &settings, &|n| {
+    let progress = |n| {
         if pb.position() == 0 {
             pb.set_message("recommend: analysing the lightest sets (dynamics, phasing, rating)");
         }
         pb.inc(n)
-    })?;
+    };
+    let prepared = Prepared::new(&base, &settings)?;
+    // Work items: the first selection's sets (a second selection, needed
+    // only when none of them passes its rating, runs where they are joined).
+    let costs = if sharding || super::shard::merge_argv().is_some() {
+        prepared.costs()?
+    } else {
+        vec![1.0; prepared.chosen_teeth().len()]
+    };
+    let study = super::shard::Study {
+        command: "recommend",
+        dir: &dir,
+        costs,
+        min_chunk: threads(),
+    };
+    let first = match super::shard::run(&a.shard, study, quiet, |r| {
+        Ok(prepared.analyse(r, &progress)?)
+    })? {
+        super::shard::Outcome::All(first) => first,
+        super::shard::Outcome::Part => {
+            pb.finish_and_clear();
+            return Ok(());
+        }
+    };
+    let rec = prepared.finish(first, &progress)?;
     pb.set_message("recommend: writing the report");
     let words = a.e.words();
     let command = command_line();
@@ -472,7 +547,7 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
 }
 
 /// The rating column: pass or FAIL with the binding limits, and the flags.
-fn rating_words(c: &gearopt::design::recommend::Candidate) -> String {
+pub(crate) fn rating_words(c: &gearopt::design::recommend::Candidate) -> String {
     match &c.rating {
         None => "-".to_string(),
         Some(r) if r.pass && r.flags.is_empty() => "pass".to_string(),

@@ -19,6 +19,7 @@ mod shard;
 mod signals;
 mod simulate;
 mod stiffness;
+mod study;
 mod sweep;
 
 use anyhow::{Context, Result};
@@ -75,6 +76,8 @@ enum Command {
     Report(report::Args),
     /// Regenerate the reproduction of the paper's study (Markdown report with SVG figures).
     Reproduce(reproduce::Args),
+    /// `recommend` for every ratio of a list, and a catalogue (best set, mass, vibration, phasing per ratio).
+    Study(study::Args),
     /// Join the part files of a sharded run (`--shard K/N`) into the outputs the unsharded run writes.
     Merge(merge::Args),
 }
@@ -136,6 +139,7 @@ fn run_command(cli: Cli) -> Result<()> {
         Command::Report(a) => report::run(a, cli.quiet),
         Command::Enumerate(a) => advisor::run_enumerate(a),
         Command::Recommend(a) => advisor::run_recommend(a, cli.quiet),
+        Command::Study(a) => study::run(a, cli.quiet),
         Command::Merge(a) => merge::run(a, cli.quiet),
     }
 }

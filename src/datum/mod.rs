@@ -90,7 +90,7 @@ use crate::geometry::Gear;
 /// Sense in which the intermediate shaft turns, relative to the drawing's
 /// reference sense (the shaft's forward direction of rotation, in which the
 /// layout angle and the mounting angle are measured).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub enum Rotation {
     /// The shaft turns in the reference sense: running and reference angles
     /// agree.
@@ -112,7 +112,7 @@ impl Rotation {
 }
 
 /// Which flanks carry the load, i.e. which end of the train drives.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub enum LoadFlank {
     /// Gear 1 (input) drives, power flows to gear 4: in stage 1 gear 2 is
     /// driven, in stage 2 gear 3 drives. The drive flanks are loaded.
@@ -126,7 +126,7 @@ pub enum LoadFlank {
 
 /// Operating case a mounting dimension is valid for: rotation sense and
 /// loaded flank. The default is the normal drive (forward, gear 1 driving).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub struct OperatingCase {
     /// Sense of rotation of the intermediate shaft.
     pub rotation: Rotation,
@@ -169,7 +169,7 @@ impl Default for OperatingCase {
 /// The stage of a [`Mesh`]: stage 1 is gear 1 (the mesh's pinion) with
 /// gear 2 (its wheel, on the intermediate shaft); stage 2 is gear 3 (the
 /// mesh's pinion, on the intermediate shaft) with gear 4 (its wheel).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub enum Stage {
     /// Gear 1 - gear 2; the intermediate-shaft gear is the mesh's wheel.
     One,
@@ -179,7 +179,7 @@ pub enum Stage {
 
 /// The geometric constant `sigma` of one stage and its two parts (module
 /// docs, steps 1-4). All values in mesh cycles (dimensionless).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct StageSigma {
     /// `sigma` in `[0, 1)`: at the instant a new pair enters contact, the
     /// nearest tooth centreline of the intermediate-shaft gear is `sigma`
@@ -258,7 +258,7 @@ pub fn stage_sigma(mesh: &Mesh, stage: Stage, load: LoadFlank) -> Result<StageSi
 
 /// A mounting dimension between gear 2 and gear 3, with everything a drawing
 /// needs to state it (MODEL.md section 7).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct MountingDatum {
     /// Teeth of gear 2 (stage-1 wheel on the intermediate shaft).
     pub z2: u32,
@@ -478,7 +478,7 @@ impl MountingDatum {
 pub const MAX_SPLINE_TEETH: u32 = 100_000;
 
 /// A manufacturable resolution of the mounting angle.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub enum Resolution {
     /// The dimension is written to multiples of this step, deg (e.g. the
     /// tolerance or the indexing resolution of the fixture), in
@@ -498,7 +498,7 @@ pub enum Resolution {
 }
 
 /// A mounting angle rounded to a [`Resolution`], with the phasing it gives.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct RoundedMounting {
     /// The exact dimension asked for, deg in `[0, period)`.
     pub requested_deg: f64,
@@ -521,7 +521,7 @@ pub struct RoundedMounting {
 
 /// Change of mounting angle relative to the `phi_2 = 0` mounting, the only
 /// quantity defined when the layout angle is unknown.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct MountingChange {
     /// Teeth of gear 2.
     pub z2: u32,

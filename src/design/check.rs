@@ -30,7 +30,7 @@ use crate::model::build::{train_from_design, with_harmonics};
 use serde::Serialize;
 
 /// A mounting position reachable with the design's key or spline.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Achievable {
     /// Phasing (cycles), in `[0, Phi_2)`.
     pub phi2: f64,
@@ -44,7 +44,7 @@ pub struct Achievable {
 }
 
 /// The objective over the mounting tolerance band around the optimum.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Sensitivity {
     /// Mounting tolerance (degrees).
     pub tolerance_deg: f64,
@@ -59,7 +59,7 @@ pub struct Sensitivity {
 
 /// How the objective was discretised and how far it is converged
 /// (`check --json`'s `objective`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct ObjectiveSummary {
     /// Number of speeds of the final grid.
     pub speeds: usize,
@@ -68,12 +68,12 @@ pub struct ObjectiveSummary {
     /// The speeds as Omega1.
     pub omega1: Vec<f64>,
     /// Sweep directions.
-    pub directions: &'static str,
+    pub directions: String,
     /// Fourier harmonics of the stiffness per stage seen by the integrator.
     pub stiffness: [usize; 2],
     /// `auto` (chosen from the band, refined in the resolution check),
     /// `fixed` (as given) or `coefficients` (explicit series).
-    pub stiffness_mode: &'static str,
+    pub stiffness_mode: String,
     /// RK4 steps per mesh period: the setting.
     pub steps_per_period: StepsPerPeriod,
     /// Steps per mesh period at the lowest and the highest speed.
@@ -104,7 +104,7 @@ pub struct ObjectiveSummary {
 }
 
 /// Where the run-up and run-down branches differ (coexisting solutions).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Hysteresis {
     /// Largest relative difference between the branches at any speed, at
     /// the optimum (%).
@@ -118,7 +118,7 @@ pub struct Hysteresis {
 
 /// The weighted RMS per speed at the optimum, per branch and the worse of
 /// them (the high branch a reviewer must plan for).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Branches {
     /// Speeds (Omega1), ascending.
     pub omega1: Vec<f64>,
@@ -131,7 +131,7 @@ pub struct Branches {
 }
 
 /// Dynamic loads over the band, both branches, at the optimum.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Loads {
     /// Largest dynamic factor (largest over static mesh force) per stage,
     /// over the chosen speed grid and the grid twice as dense.
@@ -147,7 +147,7 @@ pub struct Loads {
 }
 
 /// A natural frequency of the linearised mean system.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct NaturalFrequency {
     /// Mode number (1 = lowest).
     pub mode: usize,
@@ -160,7 +160,7 @@ pub struct NaturalFrequency {
 }
 
 /// The answer of `gearopt check`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct CheckReport {
     /// Design name.
     pub design: String,
@@ -670,9 +670,9 @@ pub fn check_design_with(
                 .collect()
         }),
         omega1: objective.speeds.clone(),
-        directions: objective.directions.name(),
+        directions: objective.directions.name().to_string(),
         stiffness: harmonics,
-        stiffness_mode,
+        stiffness_mode: stiffness_mode.to_string(),
         steps_per_period: settings.steps_per_period,
         steps_per_period_range: [plan_steps(band[0]), plan_steps(band[1])],
         converged,
@@ -845,12 +845,12 @@ fn hysteresis_of(e: &BandEval, to_x: &dyn Fn(f64) -> f64) -> Hysteresis {
 }
 
 /// The mounting of a phasing, rounded to a manufacturable resolution.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Mounting {
     /// `absolute` (tooth centreline of gear 2 to tooth centreline of gear 3,
     /// needs `[phasing] layout_angle_deg` and a physical design) or
     /// `relative` (turn of gear 3 from its `phi2 = 0` position).
-    pub reference: &'static str,
+    pub reference: String,
     /// The rounded angle (degrees, forward direction of rotation, in
     /// `[0, period)`).
     pub angle_deg: f64,
@@ -904,7 +904,7 @@ fn mounting_of(design: &Design, train: &GearTrain, phi2: f64, res: f64) -> Resul
                 tol,
             )?;
             return Ok(Mounting {
-                reference: "absolute",
+                reference: "absolute".into(),
                 angle_deg: r.angle_deg,
                 phi2: r.phi2,
                 period_deg: period,
@@ -922,7 +922,7 @@ fn mounting_of(design: &Design, train: &GearTrain, phi2: f64, res: f64) -> Resul
     // change = -(360 / z3) phi2 (mod period)  =>  phi2 = -(z3 / 360) change.
     let phi = rule.reduce(-angle * design.teeth[2] as f64 / 360.0);
     Ok(Mounting {
-        reference: "relative",
+        reference: "relative".into(),
         angle_deg: angle,
         phi2: phi,
         period_deg: period,
@@ -973,7 +973,7 @@ fn decision_text(d: &DecisionInputs) -> String {
     if d.matters {
         let p = decimals(d.resolution_deg);
         let m = &d.mounting;
-        let what = match m.reference {
+        let what = match m.reference.as_str() {
             "absolute" => format!(
                 "Mount gear 3 with a tooth centreline at {:.p$} deg +/- {} deg from a tooth centreline of gear 2, \
                  measured in the forward direction of rotation of the intermediate shaft (layout angle {} deg, \
@@ -1035,7 +1035,7 @@ mod tests {
             tolerance_loss_pct: tol,
             spread_threshold_pct: 1.0,
             mounting: Mounting {
-                reference: "relative",
+                reference: "relative".into(),
                 angle_deg: 8.5,
                 phi2: 0.0,
                 period_deg: 9.0,

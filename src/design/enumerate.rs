@@ -47,7 +47,7 @@ pub const MAX_TEETH: u32 = 1000;
 
 /// A non-negative exact fraction `num / den`, used for the target ratio and
 /// the relative tolerance so that the acceptance test has no rounding.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub struct Rational {
     /// Numerator.
     pub num: u64,
@@ -147,7 +147,7 @@ impl fmt::Display for Rational {
 /// What to enumerate and which classic filters to apply (module docs).
 /// Build with [`EnumerateSettings::new`] and adjust the public fields;
 /// [`enumerate`] validates them with [`EnumerateSettings::check`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct EnumerateSettings {
     /// Target overall ratio `I = (z2 / z1)(z4 / z3)`, exact (> 0).
     pub ratio: Rational,
@@ -260,7 +260,7 @@ impl EnumerateSettings {
 }
 
 /// One admissible tooth set with its ratio, phasing and mesh facts.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct ToothSet {
     /// Tooth counts `[z1, z2, z3, z4]`: stage 1 is gear 1 driving gear 2,
     /// stage 2 is gear 3 driving gear 4; gears 2 and 3 share a shaft.

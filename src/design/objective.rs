@@ -23,7 +23,7 @@ use crate::model::GearTrain;
 use serde::Serialize;
 
 /// Which sweeps the objective averages over (`[advisor] directions`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Directions {
     /// Run-up, then run-down from the run-up's last state (default).
@@ -71,7 +71,7 @@ impl Directions {
 }
 
 /// One speed of one branch of an evaluation.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct BranchPoint {
     /// Stage-1 dimensionless mesh frequency.
     pub omega1: f64,
@@ -130,7 +130,7 @@ pub fn weighted(rms: &[f64; 6], weights: &[f64; 6]) -> f64 {
 }
 
 /// The objective at one phasing, with every branch.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct BandEval {
     /// Phasing (cycles).
     pub phi2: f64,
@@ -208,7 +208,7 @@ impl BandEval {
 }
 
 /// The band objective: speeds, weights, directions and the simulation settings.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct BandObjective {
     /// Stage-1 dimensionless mesh frequencies, ascending, uniform, both band ends.
     pub speeds: Vec<f64>,
@@ -383,7 +383,7 @@ impl BandObjective {
 }
 
 /// Controls of the speed-grid refinement (`[advisor]`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct GridSettings {
     /// A fixed speed count (`advisor.speeds`): no refinement.
     pub fixed: Option<usize>,
@@ -443,7 +443,7 @@ pub fn start_speeds(band: [f64; 2], conditions: &[f64]) -> usize {
 /// One refinement step: the best and worst phasing of the coarse grid's
 /// phasing grid, evaluated on the coarse grid and on the grid with every
 /// interval halved.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct GridLevel {
     /// Speeds of the coarse grid.
     pub speeds: usize,

@@ -13,7 +13,7 @@ use crate::rating::{GearMaterial, PairGeometry, RatingInput, StageRating, rate_s
 use serde::Serialize;
 
 /// The rating of both stages and what it says.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Rating {
     /// One rating per stage (the JSON contract of issue 8).
     pub stages: Vec<StageRating>,
@@ -38,7 +38,7 @@ fn gear_material(p: &PhysicalSpec, r: &RatingSpec, g: usize) -> GearMaterial {
 }
 
 /// The dynamic factor a sizing rates with, per stage.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub enum SizingKv {
     /// ISO 6336-1 method B: the largest `K_v` over the operating band (the
     /// loop's start, before the dynamic model has run).

@@ -122,7 +122,7 @@ pub struct Candidate {
 }
 
 /// One sizing of the loop: the dynamic factors it used and the geometry it gave.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct LoopStep {
     /// Dynamic factor per stage used by this sizing.
     pub k_v: [f64; 2],
@@ -140,7 +140,7 @@ pub struct LoopStep {
 }
 
 /// The sizing loop of one candidate.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct SizingLoop {
     /// The final geometry passes its ISO 6336 rating with the dynamic
     /// factor of its own full check (so re-sizing is not needed).
@@ -160,7 +160,7 @@ pub const MAX_LOOP_SIZINGS: usize = 8;
 pub const MAX_LOOP_CHECKS: usize = 3;
 
 /// A tooth set dropped by sizing, with the reason.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Dropped {
     /// Teeth.
     pub teeth: [u32; 4],
@@ -169,7 +169,7 @@ pub struct Dropped {
 }
 
 /// One selection of the sets to analyse: sized with one dynamic factor.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Selection {
     /// The `K_v` per stage the sets were sized with: `None` for ISO 6336-1
     /// method B (the first selection), else the largest the dynamic model
@@ -387,8 +387,6 @@ type Feasible = (ToothSet, [StageSize; 2], f64);
 struct ClosedLoop {
     sizes: [StageSize; 2],
     mass_kg: f64,
-    design: Design,
-    train: GearTrain,
     check: CheckReport,
     summary: SizingLoop,
 }
@@ -562,8 +560,6 @@ fn close_loop(
     Ok(ClosedLoop {
         sizes,
         mass_kg: mass,
-        design,
-        train,
         check,
         summary: SizingLoop {
             converged,
@@ -574,64 +570,144 @@ fn close_loop(
     })
 }
 
-/// Run the pipeline on a physical base design.
-pub fn recommend(
-    base: &Design,
-    s: &RecommendSettings,
-    progress: Progress,
-) -> Result<Recommendation> {
-    let DesignForm::Physical(p) = &base.form else {
-        return Err(Error::invalid(
-            "design",
-            "dimensionless",
-            "a physical base design (recommend sizes real gears)",
-        ));
-    };
-    let t0 = std::time::Instant::now();
-    let sets = enumerate(&s.enumerate)?;
-    let t1 = std::time::Instant::now();
-    let limits = sizing_limits(&base.limits, p);
-    limits.check()?;
-    let fails = |c: &Candidate| c.rating.as_ref().is_some_and(|r| !r.pass);
-    // Size exactly only the sets that can be light: the lightest by the
-    // continuous lower bound (all sets), then the clarabel GP and snapping.
-    // With a rating, the bound uses its permissible stresses and K_A K_Hbeta
-    // (K_v = 1, Y_F Y_S by the tip-load fit, Z_B = 1: still a bound), so
-    // that it orders the sets as the rated sizing will.
-    let bound_limits = match &base.rating {
-        Some(r) => SizingLimits {
-            allowable_bending_mpa: r
-                .sigma_flim_mpa
-                .iter()
-                .fold(f64::INFINITY, |a, &x| a.min(2.0 * x / r.s_fmin)),
-            allowable_contact_mpa: r
-                .sigma_hlim_mpa
-                .iter()
-                .fold(f64::INFINITY, |a, &x| a.min(x / r.s_hmin)),
-            load_factor: r.application_factor * r.face_load_factor,
-            ..limits.clone()
-        },
-        None => limits.clone(),
-    };
-    let mut bounds: Vec<(f64, usize)> = sets
-        .par_iter()
-        .enumerate()
-        .map(|(i, set)| (mass_lower_bound(set, p.torque_nm, &bound_limits), i))
-        .collect();
-    bounds.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let n_size = ((s.pool + s.references) * SIZE_FACTOR)
-        .max(SIZE_MIN)
-        .min(bounds.len());
-    let size_sets = |kv: [SizingKv; 2]| -> Result<(Vec<Feasible>, Vec<Dropped>)> {
-        let outcomes: Vec<(usize, SizeResult)> = bounds[..n_size]
+/// The result of analysing one chosen set: its final geometry, full check
+/// and sizing loop. This is what a shard of `recommend --shard` stores per
+/// set; [`Prepared::finish`] turns it into a [`Candidate`].
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct Analysed {
+    /// Final sizes per stage.
+    pub sizes: [StageSize; 2],
+    /// Final gear mass (kg).
+    pub mass_kg: f64,
+    /// The full check (or the screen) of the final geometry.
+    pub check: CheckReport,
+    /// The check's objective evaluations (`check.search.evals`, which the
+    /// check's own serialization leaves out).
+    pub evals: Vec<super::objective::BandEval>,
+    /// The sizing loop (base designs with a `[rating]` section).
+    pub sizing_loop: Option<SizingLoop>,
+}
+
+/// A recommendation up to the dynamics: the tooth sets enumerated, the
+/// lightest sized, and the first selection of sets to analyse
+/// ([`Prepared::chosen`]). Deterministic: every shard of a sharded run
+/// prepares the same.
+pub struct Prepared<'a> {
+    base: &'a Design,
+    s: &'a RecommendSettings,
+    sets: Vec<ToothSet>,
+    limits: SizingLimits,
+    bounds: Vec<(f64, usize)>,
+    n_size: usize,
+    feasible: Vec<Feasible>,
+    dropped: Vec<Dropped>,
+    settings: SimSettings,
+    chosen: Vec<Feasible>,
+    t: [std::time::Instant; 3],
+}
+
+fn fails(c: &Candidate) -> bool {
+    c.rating.as_ref().is_some_and(|r| !r.pass)
+}
+
+impl<'a> Prepared<'a> {
+    /// Enumerate, bound, size and choose the first selection.
+    pub fn new(base: &'a Design, s: &'a RecommendSettings) -> Result<Self> {
+        let DesignForm::Physical(p) = &base.form else {
+            return Err(Error::invalid(
+                "design",
+                "dimensionless",
+                "a physical base design (recommend sizes real gears)",
+            ));
+        };
+        let t0 = std::time::Instant::now();
+        let sets = enumerate(&s.enumerate)?;
+        let t1 = std::time::Instant::now();
+        let limits = sizing_limits(&base.limits, p);
+        limits.check()?;
+        // Size exactly only the sets that can be light: the lightest by the
+        // continuous lower bound (all sets), then the clarabel GP and
+        // snapping. With a rating, the bound uses its permissible stresses
+        // and K_A K_Hbeta (K_v = 1, Y_F Y_S by the tip-load fit, Z_B = 1:
+        // still a bound), so that it orders the sets as the rated sizing
+        // will.
+        let bound_limits = match &base.rating {
+            Some(r) => SizingLimits {
+                allowable_bending_mpa: r
+                    .sigma_flim_mpa
+                    .iter()
+                    .fold(f64::INFINITY, |a, &x| a.min(2.0 * x / r.s_fmin)),
+                allowable_contact_mpa: r
+                    .sigma_hlim_mpa
+                    .iter()
+                    .fold(f64::INFINITY, |a, &x| a.min(x / r.s_hmin)),
+                load_factor: r.application_factor * r.face_load_factor,
+                ..limits.clone()
+            },
+            None => limits.clone(),
+        };
+        let mut bounds: Vec<(f64, usize)> = sets
+            .par_iter()
+            .enumerate()
+            .map(|(i, set)| (mass_lower_bound(set, p.torque_nm, &bound_limits), i))
+            .collect();
+        bounds.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let n_size = ((s.pool + s.references) * SIZE_FACTOR)
+            .max(SIZE_MIN)
+            .min(bounds.len());
+        let mut prepared = Prepared {
+            base,
+            s,
+            sets,
+            limits,
+            bounds,
+            n_size,
+            feasible: Vec::new(),
+            dropped: Vec::new(),
+            settings: settings_from(&base.numerics),
+            chosen: Vec::new(),
+            t: [t0, t1, t1],
+        };
+        let (feasible, dropped) = prepared.size_sets([SizingKv::Iso; 2])?;
+        prepared.chosen = prepared.choose(&feasible, &[]);
+        prepared.feasible = feasible;
+        prepared.dropped = dropped;
+        prepared.t[2] = std::time::Instant::now();
+        Ok(prepared)
+    }
+
+    /// Teeth of the first selection's sets, in analysis order.
+    pub fn chosen_teeth(&self) -> Vec<[u32; 4]> {
+        self.chosen.iter().map(|c| c.0.teeth).collect()
+    }
+
+    /// Estimated RK4 steps of analysing each set of the first selection
+    /// (one check of its first sizing; the sizing loop may add more).
+    pub fn costs(&self) -> Result<Vec<f64>> {
+        self.chosen
+            .par_iter()
+            .map(|(set, sizes, _)| {
+                let design = candidate_design(self.base, set, sizes)?;
+                let train = train_from_design(&design)?;
+                Ok(super::check::check_work(&design, &train, &self.settings, 1)?.steps as f64)
+            })
+            .collect()
+    }
+
+    fn size_sets(&self, kv: [SizingKv; 2]) -> Result<(Vec<Feasible>, Vec<Dropped>)> {
+        let (base, limits) = (self.base, &self.limits);
+        let DesignForm::Physical(p) = &base.form else {
+            unreachable!("checked in Prepared::new")
+        };
+        let outcomes: Vec<(usize, SizeResult)> = self.bounds[..self.n_size]
             .par_iter()
             .map(|&(_, i)| {
-                let set = &sets[i];
+                let set = &self.sets[i];
                 Ok((
                     i,
                     match base.rating {
-                        Some(_) => size_rated(base, set, &limits, kv)?,
-                        None => match size_train(set.teeth, p.torque_nm, &limits)? {
+                        Some(_) => size_rated(base, set, limits, kv)?,
+                        None => match size_train(set.teeth, p.torque_nm, limits)? {
                             SizingOutcome::Sized {
                                 snapped, mass_kg, ..
                             } => Ok((snapped, mass_kg)),
@@ -645,208 +721,265 @@ pub fn recommend(
         let mut dropped = Vec::new();
         for (i, outcome) in outcomes {
             match outcome {
-                Ok((snapped, mass_kg)) => feasible.push((sets[i].clone(), snapped, mass_kg)),
+                Ok((snapped, mass_kg)) => feasible.push((self.sets[i].clone(), snapped, mass_kg)),
                 Err(reason) => dropped.push(Dropped {
-                    teeth: sets[i].teeth,
+                    teeth: self.sets[i].teeth,
                     reason,
                 }),
             }
         }
         feasible.sort_by(|a, b| a.2.total_cmp(&b.2).then(a.0.teeth.cmp(&b.0.teeth)));
         Ok((feasible, dropped))
-    };
-    let (feasible, mut dropped) = size_sets([SizingKv::Iso; 2])?;
-    let t2 = std::time::Instant::now();
-    let settings = settings_from(&base.numerics);
-    let threshold = base.advisor.threshold;
-    let choose = |feasible: &[Feasible], skip: &[[u32; 4]]| -> Vec<Feasible> {
+    }
+
+    fn choose(&self, feasible: &[Feasible], skip: &[[u32; 4]]) -> Vec<Feasible> {
+        let threshold = self.base.advisor.threshold;
         let fresh = |f: &&Feasible| !skip.contains(&f.0.teeth);
         feasible
             .iter()
             .filter(fresh)
             .filter(|f| f.0.phasing_range >= threshold)
-            .take(s.pool)
+            .take(self.s.pool)
             .chain(
                 feasible
                     .iter()
                     .filter(fresh)
                     .filter(|f| f.0.phasing_range < threshold)
-                    .take(s.references),
+                    .take(self.s.references),
             )
             .cloned()
             .collect()
-    };
-    // Candidates in parallel (each check is parallel inside too); collected
-    // in input order.
-    let analyse = |chosen: &[Feasible]| -> Result<Vec<Candidate>> {
+    }
+
+    /// Analyse the first selection's sets `range` (in parallel, collected
+    /// in order): the sizing loop and the full check of each.
+    pub fn analyse(
+        &self,
+        range: std::ops::Range<usize>,
+        progress: Progress,
+    ) -> Result<Vec<Analysed>> {
+        self.analyse_sets(&self.chosen[range], progress)
+    }
+
+    fn analyse_sets(&self, chosen: &[Feasible], progress: Progress) -> Result<Vec<Analysed>> {
+        let (base, settings) = (self.base, &self.settings);
         chosen
             .par_iter()
-            .map(|(set, sizes, mass)| -> Result<Candidate> {
+            .map(|(set, sizes, mass)| -> Result<Analysed> {
                 let full_check = |design: &Design, train: &GearTrain| {
                     if set.phasing_range >= base.advisor.threshold {
-                        check_design(design, train, &settings, progress)
+                        check_design(design, train, settings, progress)
                     } else {
-                        screen(design, train, &settings, progress)
+                        screen(design, train, settings, progress)
                     }
                 };
-                let (sizes, mass, design, train, check, sizing_loop) = if base.rating.is_some() {
+                let (sizes, mass_kg, check, sizing_loop) = if base.rating.is_some() {
                     let l = close_loop(
                         base,
                         set,
                         sizes,
                         *mass,
-                        &limits,
-                        &settings,
+                        &self.limits,
+                        settings,
                         &full_check,
                         progress,
                     )?;
-                    (
-                        l.sizes,
-                        l.mass_kg,
-                        l.design,
-                        l.train,
-                        l.check,
-                        Some(l.summary),
-                    )
+                    (l.sizes, l.mass_kg, l.check, Some(l.summary))
                 } else {
                     let design = candidate_design(base, set, sizes)?;
                     let train = train_from_design(&design)?;
                     let check = full_check(&design, &train)?;
-                    (sizes.clone(), *mass, design, train, check, None)
+                    (sizes.clone(), *mass, check, None)
                 };
-                let sizes = &sizes;
-                let sc = train.physical.as_ref().expect("physical candidate");
-                let matters = check.matters;
-                Ok(Candidate {
-                    rank: 0,
-                    teeth: set.teeth,
-                    ratio: set.ratio,
-                    ratio_error: set.ratio_error,
-                    phasing_range: set.phasing_range,
-                    rule_matters: check.rule_matters,
-                    phasing_matters: matters,
-                    matters,
-                    spread_pct: check.spread_pct,
-                    optimal_phi2: check.optimal_phi2,
-                    worst_phi2: check.worst_phi2,
-                    mounting_angle_deg: check.mounting_angle_deg,
-                    reduction_vs_worst_pct: check.reduction_vs_worst_pct,
-                    reduction_vs_zero_pct: check.reduction_vs_zero_pct,
-                    uncertainty_pp: check.uncertainty_pp,
-                    tolerance_loss_pct: check.tolerance_loss_pct,
-                    decision: check.decision.clone(),
-                    objective: check.objective.clone(),
-                    rating: check.rating.clone(),
-                    sizing_loop,
-                    vibration_m_s: check.mounting_objective * sc.b_n_m * sc.w_n_rad_s,
-                    module_mm: [sizes[0].module_mm, sizes[1].module_mm],
-                    face_width_mm: [sizes[0].face_width_mm, sizes[1].face_width_mm],
-                    centre_distance_mm: [sizes[0].centre_distance_mm, sizes[1].centre_distance_mm],
-                    profile_shift: set.profile_shift,
-                    hunting: set.hunting,
-                    contact_ratio: set.contact_ratio,
-                    mass_kg: mass,
-                    reference: set.phasing_range < threshold,
-                    stages: sizes.clone(),
-                    design,
+                Ok(Analysed {
+                    sizes,
+                    mass_kg,
+                    evals: check.search.evals.clone(),
                     check,
+                    sizing_loop,
                 })
             })
-            .collect::<Result<_>>()
-    };
-    let chosen = choose(&feasible, &[]);
-    let mut candidates = analyse(&chosen)?;
-    let mut selections = vec![Selection {
-        k_v: None,
-        feasible: feasible.len(),
-        analysed: chosen.len(),
-        passing: candidates.iter().filter(|c| !fails(c)).count(),
-        examples: Vec::new(),
-    }];
-    // No set sized with ISO's K_v passes with the model's: size every set
-    // again with the largest K_v the dynamics found, and analyse the
-    // lightest of those that were not analysed yet.
-    if base.rating.is_some() && !candidates.is_empty() && candidates.iter().all(fails) {
-        let kv: [SizingKv; 2] = std::array::from_fn(|st| {
-            let (k_v, at_rpm) = candidates
+            .collect()
+    }
+
+    /// The candidate of set `f` from its analysis.
+    fn candidate(&self, f: &Feasible, a: Analysed) -> Result<Candidate> {
+        let set = &f.0;
+        let Analysed {
+            sizes,
+            mass_kg: mass,
+            mut check,
+            evals,
+            sizing_loop,
+        } = a;
+        check.search.evals = evals;
+        let design = candidate_design(self.base, set, &sizes)?;
+        let train = train_from_design(&design)?;
+        let sc = train.physical.as_ref().expect("physical candidate");
+        let matters = check.matters;
+        Ok(Candidate {
+            rank: 0,
+            teeth: set.teeth,
+            ratio: set.ratio,
+            ratio_error: set.ratio_error,
+            phasing_range: set.phasing_range,
+            rule_matters: check.rule_matters,
+            phasing_matters: matters,
+            matters,
+            spread_pct: check.spread_pct,
+            optimal_phi2: check.optimal_phi2,
+            worst_phi2: check.worst_phi2,
+            mounting_angle_deg: check.mounting_angle_deg,
+            reduction_vs_worst_pct: check.reduction_vs_worst_pct,
+            reduction_vs_zero_pct: check.reduction_vs_zero_pct,
+            uncertainty_pp: check.uncertainty_pp,
+            tolerance_loss_pct: check.tolerance_loss_pct,
+            decision: check.decision.clone(),
+            objective: check.objective.clone(),
+            rating: check.rating.clone(),
+            sizing_loop,
+            vibration_m_s: check.mounting_objective * sc.b_n_m * sc.w_n_rad_s,
+            module_mm: [sizes[0].module_mm, sizes[1].module_mm],
+            face_width_mm: [sizes[0].face_width_mm, sizes[1].face_width_mm],
+            centre_distance_mm: [sizes[0].centre_distance_mm, sizes[1].centre_distance_mm],
+            profile_shift: set.profile_shift,
+            hunting: set.hunting,
+            contact_ratio: set.contact_ratio,
+            mass_kg: mass,
+            reference: set.phasing_range < self.base.advisor.threshold,
+            stages: sizes,
+            design,
+            check,
+        })
+    }
+
+    /// The recommendation from the analyses of the first selection (in
+    /// order): a second selection sized with the model's `K_v` when no set
+    /// of the first passes its rating (analysed here), then the ranking.
+    pub fn finish(self, first: Vec<Analysed>, progress: Progress) -> Result<Recommendation> {
+        assert_eq!(
+            first.len(),
+            self.chosen.len(),
+            "one analysis per chosen set"
+        );
+        let base = self.base;
+        let mut candidates = self
+            .chosen
+            .iter()
+            .zip(first)
+            .map(|(f, a)| self.candidate(f, a))
+            .collect::<Result<Vec<_>>>()?;
+        let mut selections = vec![Selection {
+            k_v: None,
+            feasible: self.feasible.len(),
+            analysed: self.chosen.len(),
+            passing: candidates.iter().filter(|c| !fails(c)).count(),
+            examples: Vec::new(),
+        }];
+        let mut dropped = self.dropped.clone();
+        // No set sized with ISO's K_v passes with the model's: size every
+        // set again with the largest K_v the dynamics found, and analyse the
+        // lightest of those that were not analysed yet.
+        if base.rating.is_some() && !candidates.is_empty() && candidates.iter().all(fails) {
+            let kv: [SizingKv; 2] = std::array::from_fn(|st| {
+                let (k_v, at_rpm) = candidates
+                    .iter()
+                    .map(|c| {
+                        (
+                            c.check.loads.dynamic_factor[st],
+                            c.check.loads.dynamic_factor_at[st],
+                        )
+                    })
+                    .fold((1.0, 0.0), |a, x| if x.0 > a.0 { x } else { a });
+                SizingKv::Model { k_v, at_rpm }
+            });
+            let (feasible2, dropped2) = self.size_sets(kv)?;
+            let seen: Vec<[u32; 4]> = candidates.iter().map(|c| c.teeth).collect();
+            let chosen2 = self.choose(&feasible2, &seen);
+            let more = self
+                .analyse_sets(&chosen2, progress)?
+                .into_iter()
+                .zip(&chosen2)
+                .map(|(a, f)| self.candidate(f, a))
+                .collect::<Result<Vec<_>>>()?;
+            selections.push(Selection {
+                k_v: Some(kv_values(&kv)),
+                feasible: feasible2.len(),
+                analysed: chosen2.len(),
+                passing: more.iter().filter(|c| !fails(c)).count(),
+                examples: dropped2
+                    .iter()
+                    .take(3)
+                    .map(|d| format!("{:?}: {}", d.teeth, d.reason))
+                    .collect(),
+            });
+            candidates.extend(more);
+        }
+        // Sets that pass their rating with the model's K_v rank before those
+        // that do not; then vibration, mass, ratio error, teeth.
+        candidates.sort_by(|a, b| {
+            fails(a)
+                .cmp(&fails(b))
+                .then(a.vibration_m_s.total_cmp(&b.vibration_m_s))
+                .then(a.mass_kg.total_cmp(&b.mass_kg))
+                .then(a.ratio_error.abs().total_cmp(&b.ratio_error.abs()))
+                .then(a.teeth.cmp(&b.teeth))
+        });
+        if base.advisor.prefer_hunting {
+            // Failing sets carry an infinite vibration key, so a hunting set
+            // never moves across the pass/fail boundary.
+            let keys: Vec<(f64, f64, bool)> = candidates
                 .iter()
                 .map(|c| {
-                    (
-                        c.check.loads.dynamic_factor[st],
-                        c.check.loads.dynamic_factor_at[st],
-                    )
+                    let v = if fails(c) {
+                        f64::INFINITY
+                    } else {
+                        c.vibration_m_s
+                    };
+                    (v, c.mass_kg, c.hunting[0] && c.hunting[1])
                 })
-                .fold((1.0, 0.0), |a, x| if x.0 > a.0 { x } else { a });
-            SizingKv::Model { k_v, at_rpm }
-        });
-        let (feasible2, dropped2) = size_sets(kv)?;
-        let seen: Vec<[u32; 4]> = candidates.iter().map(|c| c.teeth).collect();
-        let chosen2 = choose(&feasible2, &seen);
-        let more = analyse(&chosen2)?;
-        selections.push(Selection {
-            k_v: Some(kv_values(&kv)),
-            feasible: feasible2.len(),
-            analysed: chosen2.len(),
-            passing: more.iter().filter(|c| !fails(c)).count(),
-            examples: dropped2
+                .collect();
+            let order = hunting_first(&keys, base.advisor.tie_tolerance_pct / 100.0);
+            let mut slots: Vec<Option<Candidate>> = candidates.into_iter().map(Some).collect();
+            candidates = order
                 .iter()
-                .take(3)
-                .map(|d| format!("{:?}: {}", d.teeth, d.reason))
-                .collect(),
-        });
-        candidates.extend(more);
+                .map(|&k| slots[k].take().expect("a permutation"))
+                .collect();
+        }
+        for (i, c) in candidates.iter_mut().enumerate() {
+            c.rank = i + 1;
+        }
+        let t3 = std::time::Instant::now();
+        let [t0, t1, t2] = self.t;
+        let dropped_count = dropped.len();
+        dropped.truncate(50);
+        Ok(Recommendation {
+            enumerated: self.sets.len(),
+            sized: self.n_size,
+            feasible: self.feasible.len(),
+            dropped,
+            dropped_count,
+            candidates,
+            selections,
+            timing_s: [
+                (t1 - t0).as_secs_f64(),
+                (t2 - t1).as_secs_f64(),
+                (t3 - t2).as_secs_f64(),
+            ],
+        })
     }
-    // Sets that pass their rating with the model's K_v rank before those
-    // that do not; then vibration, mass, ratio error, teeth.
-    candidates.sort_by(|a, b| {
-        fails(a)
-            .cmp(&fails(b))
-            .then(a.vibration_m_s.total_cmp(&b.vibration_m_s))
-            .then(a.mass_kg.total_cmp(&b.mass_kg))
-            .then(a.ratio_error.abs().total_cmp(&b.ratio_error.abs()))
-            .then(a.teeth.cmp(&b.teeth))
-    });
-    if base.advisor.prefer_hunting {
-        // Failing sets carry an infinite vibration key, so a hunting set
-        // never moves across the pass/fail boundary.
-        let keys: Vec<(f64, f64, bool)> = candidates
-            .iter()
-            .map(|c| {
-                let v = if fails(c) {
-                    f64::INFINITY
-                } else {
-                    c.vibration_m_s
-                };
-                (v, c.mass_kg, c.hunting[0] && c.hunting[1])
-            })
-            .collect();
-        let order = hunting_first(&keys, base.advisor.tie_tolerance_pct / 100.0);
-        let mut slots: Vec<Option<Candidate>> = candidates.into_iter().map(Some).collect();
-        candidates = order
-            .iter()
-            .map(|&k| slots[k].take().expect("a permutation"))
-            .collect();
-    }
-    for (i, c) in candidates.iter_mut().enumerate() {
-        c.rank = i + 1;
-    }
-    let t3 = std::time::Instant::now();
-    let dropped_count = dropped.len();
-    dropped.truncate(50);
-    Ok(Recommendation {
-        enumerated: sets.len(),
-        sized: n_size,
-        feasible: feasible.len(),
-        dropped,
-        dropped_count,
-        candidates,
-        selections,
-        timing_s: [
-            (t1 - t0).as_secs_f64(),
-            (t2 - t1).as_secs_f64(),
-            (t3 - t2).as_secs_f64(),
-        ],
-    })
+}
+
+/// Run the pipeline on a physical base design: [`Prepared::new`], the
+/// analysis of the first selection, [`Prepared::finish`].
+pub fn recommend(
+    base: &Design,
+    s: &RecommendSettings,
+    progress: Progress,
+) -> Result<Recommendation> {
+    let prepared = Prepared::new(base, s)?;
+    let first = prepared.analyse(0..prepared.chosen.len(), progress)?;
+    prepared.finish(first, progress)
 }
 
 #[cfg(test)]

@@ -12,7 +12,7 @@ use crate::model::GearTrain;
 use serde::Serialize;
 
 /// One resonance condition, expressed as the stage-1 mesh frequency where it holds.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Crossing {
     /// Mode number (1 = lowest natural frequency).
     pub mode: usize,
@@ -21,7 +21,7 @@ pub struct Crossing {
     /// Exciting stage (1 or 2).
     pub stage: u8,
     /// `primary`, `super-harmonic 1/2`, `super-harmonic 1/3` or `sub-harmonic 2`.
-    pub kind: &'static str,
+    pub kind: String,
     /// Stage-1 dimensionless mesh frequency where the condition holds.
     pub omega1: f64,
     /// Input speed (rpm) where it holds, for physical designs.
@@ -51,7 +51,7 @@ pub fn crossings(train: &GearTrain, band: [f64; 2]) -> Vec<Crossing> {
                     mode: j + 1,
                     natural_frequency: w,
                     stage,
-                    kind,
+                    kind: kind.to_string(),
                     omega1,
                     speed_rpm: train.physical.as_ref().map(|p| p.rpm_from_omega1(omega1)),
                     in_band: omega1 >= band[0] && omega1 <= band[1],

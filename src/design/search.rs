@@ -19,7 +19,7 @@ use serde::Serialize;
 use std::sync::Mutex;
 
 /// Search controls.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct SearchSettings {
     /// Grid points over one period.
     pub grid_points: usize,
@@ -61,7 +61,7 @@ impl SearchSettings {
 }
 
 /// Result of a periodic 1-D minimisation (and maximisation).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct PeriodicOptimum {
     /// Argument of the smallest value found, in `[0, period)`.
     pub best_x: f64,
@@ -224,7 +224,7 @@ pub fn optimise_periodic_from(
 }
 
 /// The phasing search of one design on one band objective.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct PhaseSearch {
     /// Phasing range `Phi_2`.
     pub phasing_range: f64,

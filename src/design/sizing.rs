@@ -87,7 +87,7 @@ const FACE_WIDTH_STEP_MM: f64 = 0.5;
 
 /// Design limits and material data for [`size_train`]. Stresses in MPa,
 /// lengths in mm.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct SizingLimits {
     /// Permissible tooth-root bending stress `sigma_FP`, MPa (default 300).
     pub allowable_bending_mpa: f64,
@@ -183,7 +183,7 @@ impl SizingLimits {
 }
 
 /// Size and stresses of one stage.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct StageSize {
     /// Module `m`, mm.
     pub module_mm: f64,
@@ -203,7 +203,7 @@ pub struct StageSize {
 // Returned once per call, never stored in bulk: boxing `Sized` would only
 // complicate the API.
 #[allow(clippy::large_enum_variant)]
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub enum SizingOutcome {
     /// Both stages sized.
     Sized {
@@ -267,7 +267,7 @@ const RATED_STRESS_NAMES: [&str; 4] = [
 /// Stresses of one stage at a trial geometry from a load-capacity rating
 /// (ISO 6336, [`crate::design::rate::SizingRater`]), with the permissible
 /// values that the minimum safety factors give. Index 0 pinion, 1 wheel.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct RatedStresses {
     /// Root stress `sigma_F`, MPa.
     pub bending_mpa: [f64; 2],
@@ -845,7 +845,7 @@ pub fn size_train(
 pub const MAX_RATING_ITERATIONS: usize = 12;
 
 /// How the rated sizing of one stage settled.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct RatedStage {
     /// Continuous optimum with the factors of the final geometry.
     pub continuous: StageSize,
@@ -961,7 +961,7 @@ where
 /// Result of [`size_train_rated`].
 // Returned once per call, never stored in bulk (as `SizingOutcome`).
 #[allow(clippy::large_enum_variant)]
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub enum RatedOutcome {
     /// Both stages sized and passing their rating.
     Sized {

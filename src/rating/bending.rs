@@ -43,7 +43,7 @@ use serde::Serialize;
 use std::f64::consts::PI;
 
 /// Where the bending load acts on the tooth.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub enum LoadPoint {
     /// Outer point of single tooth contact (method B: `Y_F`, `Y_S`).
     OuterSingleContact,
@@ -53,7 +53,7 @@ pub enum LoadPoint {
 
 /// Tooth-root section of the 30-degree tangent construction and the
 /// resulting factors. Lengths in modules (divide by nothing: `m = 1`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct FormFactors {
     /// Auxiliary angle `theta`, rad.
     pub theta_rad: f64,
@@ -174,7 +174,7 @@ pub fn contact_ratio_factor_y_eps(contact_ratio: f64) -> f64 {
 }
 
 /// Factors of the nominal root stress besides the load, all dimensionless.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct RootStressFactors {
     /// Form factor `Y_F` at the outer point of single contact.
     pub y_f: f64,
@@ -211,7 +211,7 @@ pub fn root_stress_sigma_f(sigma_f0_mpa: f64, k: &LoadFactors) -> f64 {
 /// ISO 6336-3/-5 for `sigma_Flim` from test gears) and 1 for the rest, i.e.
 /// long life (at or beyond the endurance knee), notch sensitivity and root
 /// roughness equal to the reference test gear, module <= 5 mm.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct BendingFactors {
     /// Stress correction factor of the reference test gear `Y_ST`.
     pub y_st: f64,

@@ -27,7 +27,7 @@ use serde::Serialize;
 use std::f64::consts::PI;
 
 /// Load factors applied to one stress, all dimensionless, >= 1 by ISO.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct LoadFactors {
     /// Application factor `K_A`.
     pub k_a: f64,
@@ -61,7 +61,7 @@ pub fn face_load_factor_k_fbeta(k_hbeta: f64, b_mm: f64, h_mm: f64) -> f64 {
 }
 
 /// Single-pair and mean mesh stiffness per face width (ISO 6336-1 method B).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct MeshStiffness {
     /// Single-pair stiffness `c'`, N / (mm um).
     pub c_prime: f64,
@@ -140,7 +140,7 @@ pub fn running_in_c_ay_um(sigma_hlim_mpa: f64) -> f64 {
 }
 
 /// Speed range of the ISO 6336-1 method B dynamic factor.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum KvRange {
     /// `N <= N_S`.
@@ -154,7 +154,7 @@ pub enum KvRange {
 }
 
 /// Inputs of [`dynamic_factor_k_v`] that do not come from the pair.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct KvInputs {
     /// Pinion speed `n1`, rpm.
     pub speed_rpm: f64,
@@ -173,7 +173,7 @@ pub struct KvInputs {
 }
 
 /// ISO 6336-1 method B dynamic factor and its intermediate values.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct DynamicFactor {
     /// Dynamic factor `K_v`.
     pub k_v: f64,

@@ -30,7 +30,7 @@ use quality::{QualityGrade, ToothSize};
 use serde::Serialize;
 
 /// Material data of one gear.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct GearMaterial {
     /// Young's modulus `E`, MPa (steel 206 000).
     pub youngs_modulus_mpa: f64,
@@ -79,7 +79,7 @@ impl GearMaterial {
 }
 
 /// Everything [`rate_stage`] needs for one stage.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct RatingInput {
     /// Geometry of the pair and its basic rack.
     pub geometry: PairGeometry,
@@ -218,7 +218,7 @@ impl RatingInput {
 }
 
 /// In words, which simplified choices the rating made (for the report).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Assumptions {
     /// Standards, methods and the factors fixed at 1 for spur gears.
     pub method: String,
@@ -240,7 +240,7 @@ pub struct Assumptions {
 
 /// ISO 6336 rating of one stage (the project's JSON contract; index 0
 /// pinion, 1 wheel).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct StageRating {
     /// Zone factor `Z_H`.
     pub z_h: f64,

@@ -17,7 +17,7 @@ use serde::Serialize;
 use std::f64::consts::PI;
 
 /// Basic rack profile of the gears (ISO 53 notation), all in modules.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct BasicRack {
     /// Addendum of the basic rack `h_aP / m` (gear addendum), default 1.0.
     pub addendum_coeff: f64,
@@ -88,7 +88,7 @@ impl BasicRack {
 
 /// Raw geometry of an external spur pair (index 0 = pinion, 1 = wheel),
 /// as given by the caller; [`PairGeometry::check`] validates it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct PairGeometry {
     /// Tooth numbers `[z1, z2]`, each >= 7.
     pub teeth: [u32; 2],
@@ -237,7 +237,7 @@ impl PairGeometry {
 /// Checked external spur pair (index 0 = pinion, 1 = wheel), built only by
 /// [`PairGeometry::check`]; its fields are public to read. Lengths in mm,
 /// angles in rad.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 #[non_exhaustive]
 pub struct Pair {
     /// The geometry as given.

@@ -57,7 +57,7 @@ pub fn single_pair_factor(m_ratio: f64) -> f64 {
 }
 
 /// Factors of the nominal contact stress, all at the pitch point.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct ContactFactors {
     /// Zone factor `Z_H`.
     pub z_h: f64,
@@ -94,7 +94,7 @@ pub fn contact_stress_sigma_h(z_bd: f64, sigma_h0_mpa: f64, k: &LoadFactors) -> 
 /// lubricant viscosity, pitch-line velocity and roughness equal to the
 /// reference test gears (`Z_L Z_v Z_R = 1`), equal hardness (`Z_W`), module
 /// <= 10 mm (`Z_X`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct PittingFactors {
     /// Life factor `Z_NT`.
     pub z_nt: f64,

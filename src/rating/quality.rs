@@ -29,7 +29,7 @@ const DIAMETER_BOUNDS_MM: [f64; 13] = [
 const MODULE_BOUNDS_MM: [f64; 9] = [0.5, 2.0, 3.5, 6.0, 10.0, 16.0, 25.0, 40.0, 70.0];
 
 /// An ISO 1328-1:1995 accuracy grade `Q` in 0..=12 (0 finest).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub struct QualityGrade(u8);
 
 impl QualityGrade {
@@ -59,7 +59,7 @@ impl QualityGrade {
 
 /// Size of one gear for the tolerance formulas: reference diameter `d` and
 /// module `m`, within the 1995 edition's ranges.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct ToothSize {
     /// Reference diameter `d`, mm, in [5, 10000].
     pub reference_diameter_mm: f64,

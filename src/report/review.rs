@@ -437,7 +437,7 @@ fn convergence_section(check: &CheckReport) -> String {
         o.stop_reason,
         o.stiffness[0],
         o.stiffness[1],
-        match o.stiffness_mode {
+        match o.stiffness_mode.as_str() {
             "auto" =>
                 "chosen from the band: every harmonic up to 8 times the highest natural frequency at the lowest speed",
             "fixed" => "as given by the design",
