@@ -65,7 +65,11 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     })?;
     if !matches!(
         cli.command,
-        Command::Sweep(_) | Command::Decline(_) | Command::Bifurcation(_) | Command::Recommend(_)
+        Command::Sweep(_)
+            | Command::Decline(_)
+            | Command::Bifurcation(_)
+            | Command::Recommend(_)
+            | Command::Study(_)
     ) {
         return Err(input_error(format!(
             "{}: command {:?} cannot be merged",

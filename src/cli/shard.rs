@@ -226,8 +226,19 @@ pub fn study_argv() -> Vec<String> {
     if let Some(m) = merge_source() {
         return m.argv.clone();
     }
-    strip_argv(std::env::args().skip(1))
+    let argv = strip_argv(std::env::args().skip(1));
+    // The part's folder is where it was written, not part of the study:
+    // parts of one shard are the same bytes in any folder.
+    if argv.iter().any(|a| a == "--out" || a.starts_with("--out=")) {
+        with_out(&argv, Some(OUT_PLACEHOLDER))
+    } else {
+        argv
+    }
 }
+
+/// The value of `--out` in a part's recorded command line: a merge puts
+/// its own `--out` there.
+pub const OUT_PLACEHOLDER: &str = "<out>";
 
 /// `args` without [`DROPPED_SWITCHES`] and [`DROPPED_VALUED`] (with their
 /// values, as `--shard V` or `--shard=V`).
