@@ -405,14 +405,15 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
     let prepared = Prepared::new(&base, &settings)?;
     // Work items: the first selection's sets (a second selection, needed
     // only when none of them passes its rating, runs where they are joined).
-    let costs = if sharding || super::shard::merge_argv().is_some() {
+    let costs = if super::shard::needs_costs(&a.shard) {
         prepared.costs()?
     } else {
-        vec![1.0; prepared.chosen_teeth().len()]
+        Vec::new()
     };
     let study = super::shard::Study {
         command: "recommend",
         dir: &dir,
+        items: prepared.chosen_teeth().len(),
         costs,
         min_chunk: threads(),
     };

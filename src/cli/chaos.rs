@@ -245,7 +245,27 @@ pub fn run_bifurcation(a: BifurcationArgs, quiet: bool) -> Result<()> {
         lyapunov_periods: a.lyapunov.then_some(a.lyapunov_periods),
     };
     let per_point = BIFURCATION_CSV_BYTES + if a.json { BIFURCATION_JSON_BYTES } else { 0 };
-    let work = bifurcation_work(
+    // Work items: the parameter values, each costed as its own diagram.
+    let costs = if !super::shard::needs_costs(&a.shard) {
+        Vec::new()
+    } else {
+        values
+            .iter()
+            .map(|v| {
+                let one = std::slice::from_ref(v);
+                let w = bifurcation_work(
+                    &train,
+                    param(a.param),
+                    one,
+                    &s,
+                    1,
+                    PointBytes { held: 0, output: 0 },
+                )?;
+                Ok(w.steps as f64)
+            })
+            .collect::<Result<Vec<f64>>>()?
+    };
+    let whole = bifurcation_work(
         &train,
         param(a.param),
         &values,
@@ -256,13 +276,14 @@ pub fn run_bifurcation(a: BifurcationArgs, quiet: bool) -> Result<()> {
             output: per_point,
         },
     )?;
+    let (work, share) = super::shard::work_share(&a.shard, &costs, whole)?;
     if a.dry_run {
         return print_dry_run("bifurcation", &work, &a.budget, a.json);
     }
     a.budget.check(
         &work,
         &format!(
-            "bifurcation over --range {} ({} values) x --points {}{}",
+            "bifurcation over --range {} ({} values) x --points {}{}{share}",
             a.range,
             values.len(),
             a.points,
@@ -275,27 +296,12 @@ pub fn run_bifurcation(a: BifurcationArgs, quiet: bool) -> Result<()> {
         threads(),
     )?;
     out_dir(&a.out)?;
-    // Work items: the parameter values, each costed as its own diagram.
-    let costs = values
-        .iter()
-        .map(|v| {
-            let one = std::slice::from_ref(v);
-            let w = bifurcation_work(
-                &train,
-                param(a.param),
-                one,
-                &s,
-                1,
-                PointBytes { held: 0, output: 0 },
-            )?;
-            Ok(w.steps as f64)
-        })
-        .collect::<Result<Vec<f64>>>()?;
-    let mine = super::shard::share(&a.shard, &costs)?;
+    let mine = super::shard::share(&a.shard, values.len(), &costs)?;
     let pb = progress_bar(mine.len() as u64, quiet, "bifurcation");
     let study = super::shard::Study {
         command: "bifurcation",
         dir: &a.out,
+        items: values.len(),
         costs,
         min_chunk: 8 * threads(),
     };

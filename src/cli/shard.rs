@@ -322,13 +322,22 @@ fn study_hash(command: &str, argv: &[String], designs: &[DesignText], total: usi
     sha256_hex(key.to_string().as_bytes())
 }
 
+/// Whether this run needs the items' costs: a shard or a merge (the
+/// partition). A whole run does not compute them.
+pub fn needs_costs(args: &ShardArgs) -> bool {
+    args.shard.is_some() || merge_source().is_some()
+}
+
 /// A command's work: its items' costs and how it is sharded.
 pub struct Study<'a> {
     /// The command's name.
     pub command: &'static str,
     /// Folder of the part file (`--out`, or the folder of a `.md` `--out`).
     pub dir: &'a Path,
-    /// Estimated cost per item (any unit proportional to run time).
+    /// Number of work items.
+    pub items: usize,
+    /// Estimated cost per item (any unit proportional to run time), when
+    /// [`needs_costs`]; else empty.
     pub costs: Vec<f64>,
     /// Smallest number of items computed at once (a chunk of the journal):
     /// enough to fill the lanes and threads.
@@ -346,14 +355,61 @@ pub enum Outcome<R> {
 
 /// The items this run computes: all of them without `--shard`, the
 /// shard's range with it, none in a merge (for progress totals).
-pub fn share(args: &ShardArgs, costs: &[f64]) -> Result<Range<usize>> {
+pub fn share(args: &ShardArgs, items: usize, costs: &[f64]) -> Result<Range<usize>> {
     if merge_source().is_some() {
         return Ok(0..0);
     }
     Ok(match args.spec()? {
-        None => 0..costs.len(),
+        None => 0..items,
         Some(spec) => partition(costs, spec.count)[spec.index].clone(),
     })
+}
+
+/// The part of `work` (the whole run's estimate) that this run does, for
+/// the budget and `--dry-run`: scaled by the shard's share of the cost
+/// (simulations, steps, tooth sets and output; the peak memory is kept), or
+/// nothing in a merge; with words for the budget's message.
+pub fn work_share(
+    args: &ShardArgs,
+    costs: &[f64],
+    work: gearopt::analysis::budget::Work,
+) -> Result<(gearopt::analysis::budget::Work, String)> {
+    if merge_source().is_some() {
+        let none = gearopt::analysis::budget::Work {
+            memory_bytes: work.memory_bytes,
+            ..Default::default()
+        };
+        return Ok((none, " (merged from parts)".into()));
+    }
+    let Some(spec) = args.spec()? else {
+        return Ok((work, String::new()));
+    };
+    let range = partition(costs, spec.count)[spec.index].clone();
+    let total: f64 = costs.iter().sum();
+    let f = if total > 0.0 {
+        costs[range.clone()].iter().sum::<f64>() / total
+    } else {
+        range.len() as f64 / costs.len().max(1) as f64
+    };
+    let scale = |v: u64| (v as f64 * f).ceil() as u64;
+    Ok((
+        gearopt::analysis::budget::Work {
+            simulations: scale(work.simulations),
+            steps: scale(work.steps),
+            memory_bytes: work.memory_bytes,
+            output_bytes: scale(work.output_bytes),
+            sets: scale(work.sets),
+        },
+        format!(
+            "; shard {} of {}: items {}..{} of {}, {:.1} % of the cost",
+            spec.index,
+            spec.count,
+            range.start,
+            range.end,
+            costs.len(),
+            100.0 * f
+        ),
+    ))
 }
 
 /// Run `study`: the whole computation (`compute(0..n)`), one shard of it
@@ -366,7 +422,7 @@ pub fn run<R: Serialize + DeserializeOwned>(
     quiet: bool,
     mut compute: impl FnMut(Range<usize>) -> Result<Vec<R>>,
 ) -> Result<Outcome<R>> {
-    let n = study.costs.len();
+    let n = study.items;
     let argv = study_argv();
     let designs = DESIGNS
         .lock()
@@ -381,6 +437,7 @@ pub fn run<R: Serialize + DeserializeOwned>(
         assert_eq!(all.len(), n, "one result per item");
         return Ok(Outcome::All(all));
     };
+    assert_eq!(study.costs.len(), n, "a shard needs every item's cost");
     let ranges = partition(&study.costs, spec.count);
     let range = ranges[spec.index].clone();
     let total_cost: f64 = study.costs.iter().sum();
@@ -742,6 +799,11 @@ fn list(names: &[String]) -> String {
 
 /// The results of every item from the checked parts of a merge.
 fn merged<R: DeserializeOwned>(m: &MergeSource, study: &Study, hash: &str) -> Result<Vec<R>> {
+    assert_eq!(
+        study.costs.len(),
+        study.items,
+        "a merge needs every item's cost"
+    );
     let first = &m.parts[0].header;
     if first.study != hash || first.command != study.command {
         return Err(input_error(format!(

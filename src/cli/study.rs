@@ -263,13 +263,17 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     for s in &settings {
         work = work.then(enumerate_work(&s.enumerate, true)?.then(check.times(analysed)));
     }
+    // Work items: the ratios. Before the sizing their sets are unknown, so
+    // every ratio is costed as its analysed sets of the base design.
+    let costs = vec![check.steps as f64 * analysed as f64; ratios.len()];
+    let (work, share) = super::shard::work_share(&a.shard, &costs, work)?;
     if a.dry_run {
         return print_dry_run("study", &work, &a.budget, a.json);
     }
     a.budget.check(
         &work,
         &format!(
-            "study of {} ratios (--ratios {}), each a recommend with --pool {} --references {}",
+            "study of {} ratios (--ratios {}), each a recommend with --pool {} --references {}{share}",
             ratios.len(),
             a.ratios,
             a.pool,
@@ -278,15 +282,13 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         threads(),
     )?;
     super::output::check_dir("--out", &a.out)?;
-    // Work items: the ratios. Before the sizing their sets are unknown, so
-    // every ratio is costed as its analysed sets of the base design.
-    let costs = vec![check.steps as f64 * analysed as f64; ratios.len()];
-    let mine = super::shard::share(&a.shard, &costs)?;
+    let mine = super::shard::share(&a.shard, ratios.len(), &costs)?;
     let pb = progress_bar(mine.len() as u64, quiet, "study (ratios)");
     let command = command_line();
     let study = Study {
         command: "study",
         dir: &a.out,
+        items: ratios.len(),
         costs,
         min_chunk: 1,
     };

@@ -260,38 +260,46 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         Some(DirectionArg::Both) => Sweep::Both,
     };
     let lines = if mode == Sweep::Both { 2 } else { 1 };
-    let work = sweep_estimate(&train, &omegas, phis.len(), lines, &settings, a.json)?;
+    // Work items: one continuation chain per phi2 (its lines must run in
+    // order), or one independent point, phi2-major as the output.
+    let continuation = mode != Sweep::Independent;
+    let items = if continuation {
+        phis.len()
+    } else {
+        phis.len() * omegas.len()
+    };
+    let costs: Vec<f64> = if !super::shard::needs_costs(&a.shard) {
+        Vec::new()
+    } else if continuation {
+        let per_speed = speed_costs(&train, &omegas, &settings)?;
+        vec![per_speed.iter().sum::<f64>() * lines as f64; phis.len()]
+    } else {
+        let per_speed = speed_costs(&train, &omegas, &settings)?;
+        phis.iter()
+            .flat_map(|_| per_speed.iter().copied())
+            .collect()
+    };
+    let whole = sweep_estimate(&train, &omegas, phis.len(), lines, &settings, a.json)?;
+    let (work, share) = super::shard::work_share(&a.shard, &costs, whole)?;
     if a.dry_run {
         return print_dry_run("sweep", &work, &a.budget, a.json);
     }
     a.budget.check(
         &work,
         &format!(
-            "sweep of {} ({} speeds) x {} ({} phasings) x {lines} branches = {} points",
+            "sweep of {} ({} speeds) x {} ({} phasings) x {lines} branches = {} points{share}",
             a.speed.flag_text(),
             omegas.len(),
             a.phi2
                 .as_ref()
                 .map_or("the design's phi2".to_string(), |t| format!("--phi2 {t}")),
             phis.len(),
-            work.simulations
+            whole.simulations
         ),
         threads(),
     )?;
     out_dir(&a.out)?;
-    // Work items: one continuation chain per phi2 (its lines must run in
-    // order), or one independent point, phi2-major as the output.
-    let per_speed = speed_costs(&train, &omegas, &settings)?;
-    let line_cost: f64 = per_speed.iter().sum::<f64>() * lines as f64;
-    let continuation = mode != Sweep::Independent;
-    let costs: Vec<f64> = if continuation {
-        vec![line_cost; phis.len()]
-    } else {
-        phis.iter()
-            .flat_map(|_| per_speed.iter().copied())
-            .collect()
-    };
-    let mine = super::shard::share(&a.shard, &costs)?;
+    let mine = super::shard::share(&a.shard, items, &costs)?;
     let sims_per_item = if continuation {
         (omegas.len() * lines) as u64
     } else {
@@ -301,6 +309,7 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     let study = Study {
         command: "sweep",
         dir: &a.out,
+        items,
         costs,
         min_chunk: 8 * threads() * if continuation { 1 } else { 8 },
     };
@@ -528,28 +537,34 @@ pub fn run_decline(a: DeclineArgs, quiet: bool) -> Result<()> {
     let settings = a.numerics.apply(settings_from(&design.numerics));
     let omegas = a.speed.omegas(&train)?;
     let n = a.phi2_points as usize;
-    let work = sweep_estimate(&train, &omegas, n, 1, &settings, a.json)?;
+    // Work items: the speeds (each with its whole phasing grid).
+    let costs: Vec<f64> = if super::shard::needs_costs(&a.shard) {
+        speed_costs(&train, &omegas, &settings)?
+            .into_iter()
+            .map(|c| c * n as f64)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let whole = sweep_estimate(&train, &omegas, n, 1, &settings, a.json)?;
+    let (work, share) = super::shard::work_share(&a.shard, &costs, whole)?;
     a.budget.check(
         &work,
         &format!(
-            "decline over {} ({} speeds) x --phi2-points {n} = {} simulations",
+            "decline over {} ({} speeds) x --phi2-points {n} = {} simulations{share}",
             a.speed.flag_text(),
             omegas.len(),
-            work.simulations
+            whole.simulations
         ),
         threads(),
     )?;
     out_dir(&a.out)?;
-    // Work items: the speeds (each with its whole phasing grid).
-    let costs: Vec<f64> = speed_costs(&train, &omegas, &settings)?
-        .into_iter()
-        .map(|c| c * n as f64)
-        .collect();
-    let mine = super::shard::share(&a.shard, &costs)?;
+    let mine = super::shard::share(&a.shard, omegas.len(), &costs)?;
     let pb = progress_bar((mine.len() * n) as u64, quiet, "decline");
     let study = Study {
         command: "decline",
         dir: &a.out,
+        items: omegas.len(),
         costs,
         min_chunk: 2 * threads(),
     };
