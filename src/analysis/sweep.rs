@@ -325,6 +325,10 @@ fn continuation_lanes(
     let isa = Isa::detect();
     let sizes = lanes::group_sizes(phis.len(), isa, rayon::current_num_threads());
     let starts = lanes::group_starts(&sizes);
+    // The sweep's error is that of the first failing phasing in output
+    // order (as in `sweep_scalar`): once a phasing has failed, the lines
+    // after it stop, those before it run on.
+    let first_failed = std::sync::atomic::AtomicUsize::new(usize::MAX);
     let per_group: Vec<Vec<Result<Vec<SweepPoint>>>> = starts
         .par_iter()
         .zip(&sizes)
@@ -338,7 +342,10 @@ fn continuation_lanes(
                     _ => omegas.to_vec(),
                 };
                 for &w in &order {
-                    let active: Vec<usize> = (0..n).filter(|&k| lines[k].is_ok()).collect();
+                    let stop = first_failed.load(std::sync::atomic::Ordering::Relaxed);
+                    let active: Vec<usize> = (0..n)
+                        .filter(|&k| lines[k].is_ok() && first + k < stop)
+                        .collect();
                     if active.is_empty() {
                         break;
                     }
@@ -353,7 +360,11 @@ fn continuation_lanes(
                                     v.push(SweepPoint::new(&r, d));
                                 }
                             }
-                            Err(e) => lines[k] = Err(e),
+                            Err(e) => {
+                                lines[k] = Err(e);
+                                first_failed
+                                    .fetch_min(first + k, std::sync::atomic::Ordering::Relaxed);
+                            }
                         }
                     }
                     progress(active.len() as u64);
@@ -362,6 +373,8 @@ fn continuation_lanes(
             Ok(lines)
         })
         .collect::<Result<_>>()?;
+    // Lines before the first failure ran to the end; those after it may
+    // have stopped early, but the error comes first.
     let mut out = Vec::with_capacity(phis.len() * omegas.len() * mode.directions().len());
     for line in per_group.into_iter().flatten() {
         out.extend(line?);
