@@ -500,6 +500,14 @@ fn shards_come_from_the_scheduler_environment() {
         let err = run_err(dir, &strs(&a));
         assert!(err.contains("--shard") && err.contains(bad), "{bad}: {err}");
     }
+    // A shard's summary for machines.
+    let a = with(&MAP, &["--out", "j", "--shard", "1/3", "--json"]);
+    let summary: serde_json::Value = serde_json::from_slice(&run_ok(dir, &strs(&a))).unwrap();
+    assert_eq!(summary["shard"], 1);
+    assert_eq!(summary["of"], 3);
+    assert_eq!(summary["part"], "j/part-1-of-3.jsonl");
+    let [a0, a1] = [&summary["items"][0], &summary["items"][1]].map(|v| v.as_u64().unwrap());
+    assert!(a0 < a1 && a1 <= summary["total_items"].as_u64().unwrap());
     let a = with(&MAP, &["--out", "x", "--resume"]);
     let out = gearopt().current_dir(dir).args(strs(&a)).output().unwrap();
     assert_eq!(out.status.code(), Some(2), "--resume needs --shard");

@@ -416,6 +416,7 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
         items: prepared.chosen_teeth().len(),
         costs,
         min_chunk: threads(),
+        json: a.json,
     };
     let first = match super::shard::run(&a.shard, study, quiet, |r| {
         Ok(prepared.analyse(r, &progress)?)

@@ -304,6 +304,7 @@ pub fn run_bifurcation(a: BifurcationArgs, quiet: bool) -> Result<()> {
         items: values.len(),
         costs,
         min_chunk: 8 * threads(),
+        json: a.json,
     };
     let outcome = super::shard::run(&a.shard, study, quiet, |r| {
         Ok(bifurcation(

@@ -342,6 +342,8 @@ pub struct Study<'a> {
     /// Smallest number of items computed at once (a chunk of the journal):
     /// enough to fill the lanes and threads.
     pub min_chunk: usize,
+    /// Print a shard's summary as JSON (`--json`).
+    pub json: bool,
 }
 
 /// The results a command goes on with.
@@ -387,7 +389,7 @@ pub fn work_share(
     let range = partition(costs, spec.count)[spec.index].clone();
     let total: f64 = costs.iter().sum();
     let f = if total > 0.0 {
-        costs[range.clone()].iter().sum::<f64>() / total
+        (costs[range.clone()].iter().sum::<f64>() + 0.0) / total
     } else {
         range.len() as f64 / costs.len().max(1) as f64
     };
@@ -452,7 +454,11 @@ pub fn run<R: Serialize + DeserializeOwned>(
         of: spec.count,
         items: [range.start, range.end],
         total_items: n,
-        cost: [study.costs[range.clone()].iter().sum(), total_cost],
+        // `+ 0.0`: the sum of no items is -0.0.
+        cost: [
+            study.costs[range.clone()].iter().sum::<f64>() + 0.0,
+            total_cost,
+        ],
     };
     let path = study.dir.join(spec.part_name());
     let journal = study.dir.join(format!("{}.partial", spec.part_name()));
@@ -496,22 +502,38 @@ pub fn run<R: Serialize + DeserializeOwned>(
     drop(j);
     std::fs::remove_file(&journal)
         .with_context(|| format!("removing the journal {}", journal.display()))?;
-    outln!(
-        "{} of {}: items {}..{} of {} (estimated {:.1} % of the study's cost; {} kept, {} computed); wrote {}",
-        header.name(),
-        study.command,
-        range.start,
-        range.end,
-        n,
-        if total_cost > 0.0 {
-            100.0 * header.cost[0] / total_cost
-        } else {
-            100.0 * range.len() as f64 / n.max(1) as f64
-        },
-        kept,
-        range.len() - kept,
-        path.display()
-    )?;
+    let share_pct = if total_cost > 0.0 {
+        100.0 * header.cost[0] / total_cost
+    } else {
+        100.0 * range.len() as f64 / n.max(1) as f64
+    };
+    if study.json {
+        super::output::print_json(&serde_json::json!({
+            "command": study.command,
+            "study": header.study,
+            "shard": spec.index,
+            "of": spec.count,
+            "items": [range.start, range.end],
+            "total_items": n,
+            "cost_share_pct": share_pct,
+            "kept": kept,
+            "computed": range.len() - kept,
+            "part": path.display().to_string(),
+        }))?;
+    } else {
+        outln!(
+            "{} of {}: items {}..{} of {} (estimated {:.1} % of the study's cost; {} kept, {} computed); wrote {}",
+            header.name(),
+            study.command,
+            range.start,
+            range.end,
+            n,
+            share_pct,
+            kept,
+            range.len() - kept,
+            path.display()
+        )?;
+    }
     Ok(Outcome::Part)
 }
 

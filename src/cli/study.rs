@@ -291,6 +291,7 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         items: ratios.len(),
         costs,
         min_chunk: 1,
+        json: a.json,
     };
     let outcome = super::shard::run(&a.shard, study, quiet, |r| {
         r.map(|i| {

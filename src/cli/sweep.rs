@@ -311,7 +311,8 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         dir: &a.out,
         items,
         costs,
-        min_chunk: 8 * threads() * if continuation { 1 } else { 8 },
+        min_chunk: 8 * threads(),
+        json: a.json,
     };
     let run_part = |r: std::ops::Range<usize>| -> Result<Vec<Vec<SweepPoint>>> {
         let y0 = &design.initial_state;
@@ -567,6 +568,7 @@ pub fn run_decline(a: DeclineArgs, quiet: bool) -> Result<()> {
         items: omegas.len(),
         costs,
         min_chunk: 2 * threads(),
+        json: a.json,
     };
     let rows = match super::shard::run(&a.shard, study, quiet, |r| {
         Ok(decline(
