@@ -360,20 +360,20 @@ fn merges_of_wrong_part_sets_are_refused_naming_the_files() {
     part_of(dir, &MAP, "0/2", "q");
     let other = ["sweep", "--omega1", "0.6:0.9:0.1", "--phi2", "0:0.5:0.125"];
     part_of(dir, &other, "1/3", "o");
+    // A merge of `parts` is refused with a message holding every `needle`.
+    let refused = |parts: &[&str], needles: &[&str]| {
+        let mut args = vec!["merge"];
+        args.extend(parts);
+        args.extend(["--out", "m"]);
+        let err = run_err(dir, &args);
+        for n in needles {
+            assert!(err.contains(n), "{parts:?}: {n:?} not in {err}");
+        }
+    };
     // A missing shard.
-    let err = run_err(
-        dir,
-        &[
-            "merge",
-            "p/part-0-of-3.jsonl",
-            "p/part-2-of-3.jsonl",
-            "--out",
-            "m",
-        ],
-    );
-    assert!(
-        err.contains("missing") && err.contains("part-1-of-3.jsonl"),
-        "{err}"
+    refused(
+        &["p/part-0-of-3.jsonl", "p/part-2-of-3.jsonl"],
+        &["missing", "part-1-of-3.jsonl"],
     );
     // A duplicated shard.
     std::fs::create_dir_all(dir.join("dup")).unwrap();
@@ -382,49 +382,28 @@ fn merges_of_wrong_part_sets_are_refused_naming_the_files() {
         dir.join("dup/part-1-of-3.jsonl"),
     )
     .unwrap();
-    let err = run_err(
-        dir,
+    refused(
         &[
-            "merge",
             "p/part-0-of-3.jsonl",
             "p/part-1-of-3.jsonl",
             "dup/part-1-of-3.jsonl",
             "p/part-2-of-3.jsonl",
-            "--out",
-            "m",
         ],
-    );
-    assert!(
-        err.contains("given twice") && err.contains("dup/part-1-of-3.jsonl"),
-        "{err}"
+        &["given twice", "dup/part-1-of-3.jsonl"],
     );
     // Parts of two studies, and parts of another shard count.
-    let err = run_err(
-        dir,
+    refused(
         &[
-            "merge",
             "p/part-0-of-3.jsonl",
             "o/part-1-of-3.jsonl",
             "p/part-2-of-3.jsonl",
-            "--out",
-            "m",
         ],
+        &["different studies", "o/part-1-of-3.jsonl"],
     );
-    assert!(
-        err.contains("different studies") && err.contains("o/part-1-of-3.jsonl"),
-        "{err}"
+    refused(
+        &["p/part-0-of-3.jsonl", "q/part-0-of-2.jsonl"],
+        &["different studies"],
     );
-    let err = run_err(
-        dir,
-        &[
-            "merge",
-            "p/part-0-of-3.jsonl",
-            "q/part-0-of-2.jsonl",
-            "--out",
-            "m",
-        ],
-    );
-    assert!(err.contains("different studies"), "{err}");
     // An edited version, a file that is not a part.
     let text = std::fs::read_to_string(dir.join("p/part-2-of-3.jsonl")).unwrap();
     std::fs::write(

@@ -271,31 +271,60 @@ pub fn run_enumerate(a: EnumerateArgs) -> Result<()> {
     Ok(())
 }
 
+/// The base design and the analysed pool: flags shared by `recommend` and
+/// `study`.
+#[derive(Debug, clap::Args)]
+pub struct PoolArgs {
+    /// Base design (physical TOML) supplying material, torque, speed band,
+    /// limits, mesh and shaft data; the built-in EV reducer when omitted.
+    #[arg(long)]
+    pub design: Option<PathBuf>,
+    /// Accept a base design with implausible values (likely unit slips),
+    /// with a warning; by default the base design is refused (exit 2).
+    #[arg(long)]
+    pub allow_implausible: bool,
+    #[command(flatten)]
+    pub set: super::common::SetArgs,
+    /// Candidates with a full section in the report.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100), allow_negative_numbers = true)]
+    pub top: u32,
+    /// Feasible sets with Phi_2 >= threshold (lightest first) analysed with
+    /// the dynamic model and the phasing search.
+    #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u32).range(1..=1000), allow_negative_numbers = true)]
+    pub pool: u32,
+    /// Phasing-free reference sets (Phi_2 < threshold, lightest first) analysed too.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=1000), allow_negative_numbers = true)]
+    pub references: u32,
+}
+
+impl PoolArgs {
+    /// The base design ([`load_base`]).
+    pub fn base(&self) -> Result<gearopt::input::Design> {
+        load_base(self.design.as_deref(), &self.set, self.allow_implausible)
+    }
+
+    /// Recommend settings for the enumeration `e`.
+    pub fn settings(&self, e: EnumerateSettings) -> RecommendSettings {
+        RecommendSettings {
+            enumerate: e,
+            pool: self.pool as usize,
+            references: self.references as usize,
+        }
+    }
+
+    /// Sets analysed per recommendation (first selection).
+    pub fn analysed(&self) -> u64 {
+        u64::from(self.pool + self.references)
+    }
+}
+
 /// Flags of `gearopt recommend`.
 #[derive(Debug, clap::Args)]
 pub struct RecommendArgs {
     #[command(flatten)]
     e: EnumArgs,
-    /// Base design (physical TOML) supplying material, torque, speed band,
-    /// limits, mesh and shaft data; the built-in EV reducer when omitted.
-    #[arg(long)]
-    design: Option<PathBuf>,
-    /// Accept a base design with implausible values (likely unit slips),
-    /// with a warning; by default `recommend` refuses it (exit 2).
-    #[arg(long)]
-    allow_implausible: bool,
     #[command(flatten)]
-    set: super::common::SetArgs,
-    /// Candidates with a full section in the report.
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100), allow_negative_numbers = true)]
-    top: u32,
-    /// Feasible sets with Phi_2 >= threshold (lightest first) analysed with
-    /// the dynamic model and the phasing search.
-    #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u32).range(1..=1000), allow_negative_numbers = true)]
-    pool: u32,
-    /// Phasing-free reference sets (Phi_2 < threshold, lightest first) analysed too.
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=1000), allow_negative_numbers = true)]
-    references: u32,
+    p: PoolArgs,
     /// Markdown report to write (figures beside it).
     #[arg(long, default_value = "gearopt-out/recommendation.md")]
     out: PathBuf,
@@ -360,17 +389,13 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
     } else {
         split_md(&a.out)?
     };
-    let base = load_base(a.design.as_deref(), &a.set, a.allow_implausible)?;
-    let settings = RecommendSettings {
-        enumerate: a.e.settings()?,
-        pool: a.pool as usize,
-        references: a.references as usize,
-    };
+    let base = a.p.base()?;
+    let settings = a.p.settings(a.e.settings()?);
     let train = gearopt::model::build::train_from_design(&base)?;
     let sim_settings = gearopt::model::build::settings_from(&base.numerics);
     // Enumeration (every record kept), then about one check of the base
     // design per analysed set.
-    let analysed = u64::from(a.pool + a.references);
+    let analysed = a.p.analysed();
     let work = enumerate_work(&settings.enumerate, true)?.then(
         gearopt::design::check::check_work(&base, &train, &sim_settings, threads())?
             .times(analysed),
@@ -383,8 +408,8 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
         &format!(
             "recommend: {} and --pool {} --references {} analysed sets",
             enumeration_words(&a.e),
-            a.pool,
-            a.references
+            a.p.pool,
+            a.p.references
         ),
         threads(),
     )?;
@@ -434,7 +459,7 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
     let meta = ReportMeta {
         ratio: &a.e.ratio,
         filters: &words,
-        top: a.top as usize,
+        top: a.p.top as usize,
         command: &command,
         stem: &stem,
     };

@@ -4,9 +4,9 @@
 //! `--shard`; its result holds its whole recommendation report, so a merge
 //! writes the same files.
 
-use super::advisor::{EnumFilters, enumerate_work, load_base, rating_words};
+use super::advisor::{EnumFilters, PoolArgs, enumerate_work, rating_words};
 use super::budget::{BudgetArgs, print_dry_run, threads};
-use super::common::{SetArgs, progress_bar};
+use super::common::progress_bar;
 use super::output::{num, outln, print_json};
 use super::report::command_line;
 use super::shard::{Outcome, ShardArgs, Study};
@@ -37,23 +37,8 @@ pub struct Args {
     ratios: String,
     #[command(flatten)]
     filters: EnumFilters,
-    /// Base design (physical TOML); the built-in EV reducer when omitted.
-    #[arg(long)]
-    design: Option<PathBuf>,
-    /// Accept a base design with implausible values, with a warning.
-    #[arg(long)]
-    allow_implausible: bool,
     #[command(flatten)]
-    set: SetArgs,
-    /// Candidates with a full section in each ratio's report.
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100), allow_negative_numbers = true)]
-    top: u32,
-    /// Feasible sets with Phi_2 >= threshold analysed per ratio (as `recommend --pool`).
-    #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u32).range(1..=1000), allow_negative_numbers = true)]
-    pool: u32,
-    /// Phasing-free reference sets analysed per ratio (as `recommend --references`).
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=1000), allow_negative_numbers = true)]
-    references: u32,
+    p: PoolArgs,
     /// Output folder: `study.md`, `study.csv`, `study.svg`, and one folder
     /// `ratio-R/` per ratio with its recommendation report.
     #[arg(long, default_value = "gearopt-out/study")]
@@ -243,21 +228,15 @@ fn row(ratio: &str, rec: &Recommendation, files: Vec<(String, String)>) -> Ratio
 
 /// Run `gearopt study`.
 pub fn run(a: Args, quiet: bool) -> Result<()> {
-    let base = load_base(a.design.as_deref(), &a.set, a.allow_implausible)?;
+    let base = a.p.base()?;
     let ratios = ratio_list(&a.ratios)?;
     let settings: Vec<RecommendSettings> = ratios
         .iter()
-        .map(|r| {
-            Ok(RecommendSettings {
-                enumerate: a.filters.settings(r)?,
-                pool: a.pool as usize,
-                references: a.references as usize,
-            })
-        })
+        .map(|r| Ok(a.p.settings(a.filters.settings(r)?)))
         .collect::<Result<_>>()?;
     let train = gearopt::model::build::train_from_design(&base)?;
     let sim = gearopt::model::build::settings_from(&base.numerics);
-    let analysed = u64::from(a.pool + a.references);
+    let analysed = a.p.analysed();
     let check = gearopt::design::check::check_work(&base, &train, &sim, threads())?;
     let mut work = gearopt::analysis::budget::Work::default();
     for s in &settings {
@@ -276,8 +255,8 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
             "study of {} ratios (--ratios {}), each a recommend with --pool {} --references {}{share}",
             ratios.len(),
             a.ratios,
-            a.pool,
-            a.references
+            a.p.pool,
+            a.p.references
         ),
         threads(),
     )?;
@@ -305,7 +284,7 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
             let meta = ReportMeta {
                 ratio,
                 filters: &words,
-                top: a.top as usize,
+                top: a.p.top as usize,
                 command: COMMAND_TOKEN,
                 stem: "recommendation",
             };
@@ -632,10 +611,10 @@ fn catalogue(
          (as `recommend --pool {} --references {}`).\n",
         gearopt::report::md_text(&base.name),
         a.filters.words("R"),
-        a.pool,
-        a.references,
-        a.pool,
-        a.references
+        a.p.pool,
+        a.p.references,
+        a.p.pool,
+        a.p.references
     );
     let _ = writeln!(
         md,
