@@ -431,29 +431,26 @@ fn sweep_in_lanes_equals_the_scalar_sweep() {
     // Continuation: the error is the first failing phasing's, in both
     // (the lane path stops the lines after it early).
     for mode in [Sweep::Up, Sweep::Both] {
-        let run = |f: fn(
-            &gearopt::model::GearTrain,
-            &[f64],
-            &[f64],
-            Sweep,
-            &gearopt::analysis::SimSettings,
-            &[f64; 6],
-            gearopt::analysis::sweep::Progress,
-        ) -> gearopt::Result<Vec<SweepPoint>>| {
-            f(
-                &unstable,
-                &[1.0, 1.2, 1.4],
-                &phis,
-                mode,
-                &long,
-                &[1e6; 6],
-                &|_| {},
-            )
-            .map(|_| ())
-            .unwrap_err()
-            .to_string()
-        };
-        assert_eq!(run(sweep), run(sweep_scalar), "{mode:?}");
+        let a = sweep(
+            &unstable,
+            &[1.0, 1.2, 1.4],
+            &phis,
+            mode,
+            &long,
+            &[1e6; 6],
+            &|_| {},
+        );
+        let b = sweep_scalar(
+            &unstable,
+            &[1.0, 1.2, 1.4],
+            &phis,
+            mode,
+            &long,
+            &[1e6; 6],
+            &|_| {},
+        );
+        let run = |r: gearopt::Result<Vec<SweepPoint>>| r.map(|_| ()).unwrap_err().to_string();
+        assert_eq!(run(a), run(b), "{mode:?}");
     }
 }
 
