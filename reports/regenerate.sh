@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerate the committed example reports (reports/) from a release build:
 #   bash reports/regenerate.sh
-# About 5 minutes on a 2-core machine (recommend is most of it). The outputs
+# About 15 minutes on a 2-core machine (recommend and study are most of it). The outputs
 # are deterministic: a second run changes nothing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -11,4 +11,6 @@ $bin recommend --ratio 2.57 --out reports/recommendation.md --quiet
 $bin report designs/ev-reducer.toml --out reports/ev-reducer-review.md --quiet
 $bin report designs/paper-table2.toml --out reports/paper-table2-review.md --quiet
 $bin reproduce --out reports/paper --quiet
+# A small ratio catalogue (5 ratios, 3 + 1 sets each: about 10 minutes).
+$bin study --ratios 2.0:4.0:0.5 --pool 3 --references 1 --top 1 --out reports/study --quiet
 git status --short reports/
