@@ -45,7 +45,8 @@ pub enum Sweep {
 }
 
 impl Sweep {
-    fn directions(self) -> &'static [Direction] {
+    /// The directions run, in order.
+    pub(crate) fn directions(self) -> &'static [Direction] {
         match self {
             Sweep::Independent => &[Direction::Independent],
             Sweep::Up => &[Direction::Up],
@@ -93,7 +94,7 @@ pub struct SweepPoint {
 }
 
 impl SweepPoint {
-    fn new(r: &Response, direction: Direction) -> Self {
+    pub(crate) fn new(r: &Response, direction: Direction) -> Self {
         SweepPoint {
             omega1: r.omega1,
             phi2: r.phi2,

@@ -323,7 +323,10 @@ pub fn start_objective(
             start_speeds(band, &marks)
         }
     };
-    BandObjective::uniform(band, n, adv.weights, adv.directions, *settings)
+    Ok(
+        BandObjective::uniform(band, n, adv.weights, adv.directions, *settings)?
+            .with_steady_state(adv.steady_state, train),
+    )
 }
 
 /// Speed-grid refinement levels [`work_estimate`] assumes: one refinement
@@ -802,7 +805,8 @@ pub fn band_loads(
 ) -> Result<Loads> {
     let (band, _) = band_of(design, train)?;
     let adv = &design.advisor;
-    let objective = BandObjective::uniform(band, speeds, adv.weights, adv.directions, *settings)?;
+    let objective = BandObjective::uniform(band, speeds, adv.weights, adv.directions, *settings)?
+        .with_steady_state(adv.steady_state, train);
     let fine = objective.refined();
     let y0 = &design.initial_state;
     let (coarse, dense) = rayon::join(

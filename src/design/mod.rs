@@ -9,3 +9,4 @@ pub mod recommend;
 pub mod resonance;
 pub mod search;
 pub mod sizing;
+pub mod steady;

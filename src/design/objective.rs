@@ -18,6 +18,7 @@
 
 use crate::analysis::SimSettings;
 use crate::analysis::sweep::{Direction, Progress, Sweep, SweepPoint, sweep};
+use crate::design::steady::{self, Source, SteadyState};
 use crate::error::{Error, Result};
 use crate::model::GearTrain;
 use serde::Serialize;
@@ -91,8 +92,12 @@ pub struct BranchPoint {
     pub mesh_force_mean: [f64; 2],
     /// Fraction of the window with tooth separation, per stage.
     pub contact_loss: [f64; 2],
-    /// Whether the point's transient converged to its tolerance.
+    /// Whether the point's transient converged to its tolerance (always
+    /// for an orbit).
     pub converged: bool,
+    /// How the steady state was found (omitted from JSON for the integration).
+    #[serde(skip_serializing_if = "Source::is_integration")]
+    pub source: Source,
 }
 
 impl BranchPoint {
@@ -108,6 +113,7 @@ impl BranchPoint {
             mesh_force_mean: p.mesh_force_mean,
             contact_loss: p.separation_fraction,
             converged: p.converged,
+            source: Source::Integration,
         }
     }
 
@@ -177,6 +183,11 @@ impl BandEval {
         self.points().filter(|p| !p.converged).count()
     }
 
+    /// Points found as `source` (see [`crate::design::steady`]).
+    pub fn count(&self, source: Source) -> usize {
+        self.points().filter(|p| p.source == source).count()
+    }
+
     /// Largest dynamic factor per stage over the band and the branches, with
     /// the `Omega1` where it occurs.
     pub fn max_dynamic_factor(&self) -> [(f64, f64); 2] {
@@ -218,6 +229,11 @@ pub struct BandObjective {
     pub directions: Directions,
     /// Simulation settings of every point.
     pub settings: SimSettings,
+    /// How the steady states are found, resolved: `integrate` (what
+    /// [`BandObjective::uniform`] gives; omitted from JSON) or `shooting`
+    /// ([`BandObjective::with_steady_state`]).
+    #[serde(skip_serializing_if = "SteadyState::is_integrate")]
+    pub steady_state: SteadyState,
 }
 
 /// Default weights: RMS of `q1'` and `q2'` (the paper's vibration intensity).
@@ -268,7 +284,25 @@ impl BandObjective {
             weights,
             directions,
             settings,
+            steady_state: SteadyState::Integrate,
         })
+    }
+
+    /// The same objective finding its steady states as `mode` says:
+    /// `auto` resolved for `train` on this band
+    /// ([`steady::auto_uses_orbits`]), `integrate` or `shooting` as given.
+    pub fn with_steady_state(mut self, mode: SteadyState, train: &GearTrain) -> Self {
+        let shoot = match mode {
+            SteadyState::Auto => steady::auto_uses_orbits(train, self.band(), &self.settings),
+            SteadyState::Integrate => false,
+            SteadyState::Shooting => true,
+        };
+        self.steady_state = if shoot {
+            SteadyState::Shooting
+        } else {
+            SteadyState::Integrate
+        };
+        self
     }
 
     /// The band `[lo, hi]` (Omega1).
@@ -335,27 +369,48 @@ impl BandObjective {
                 if phi >= 1.0 { 0.0 } else { phi }
             })
             .collect();
-        let pts = sweep(
-            train,
-            &self.speeds,
-            &reduced,
-            self.directions.sweep(),
-            &self.settings,
-            y0,
-            progress,
-        )?;
+        let (pts, sources) = if self.steady_state == SteadyState::Shooting {
+            steady::sweep_orbits(
+                train,
+                &self.speeds,
+                &reduced,
+                self.directions.sweep(),
+                &self.settings,
+                y0,
+                progress,
+            )?
+        } else {
+            let pts = sweep(
+                train,
+                &self.speeds,
+                &reduced,
+                self.directions.sweep(),
+                &self.settings,
+                y0,
+                progress,
+            )?;
+            let sources = vec![Source::Integration; pts.len()];
+            (pts, sources)
+        };
         let n = self.speeds.len();
         let per_phi = pts.len() / reduced.len().max(1);
         Ok(reduced
             .iter()
-            .zip(pts.chunks(per_phi.max(1)))
-            .map(|(&phi, pts)| {
+            .zip(
+                pts.chunks(per_phi.max(1))
+                    .zip(sources.chunks(per_phi.max(1))),
+            )
+            .map(|(&phi, (pts, sources))| {
                 let mut branches = Vec::new();
-                for chunk in pts.chunks(n) {
+                for (chunk, src) in pts.chunks(n).zip(sources.chunks(n)) {
                     let dir = chunk[0].direction;
                     let mut b: Vec<BranchPoint> = chunk
                         .iter()
-                        .map(|p| BranchPoint::new(p, &self.weights))
+                        .zip(src)
+                        .map(|(p, &source)| BranchPoint {
+                            source,
+                            ..BranchPoint::new(p, &self.weights)
+                        })
                         .collect();
                     if dir == Direction::Down {
                         b.reverse();

@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use super::common::*;
 use crate::design::objective::Directions;
+use crate::design::steady::SteadyState;
 use crate::error::{Error, Result};
 
 /// Settings of the phasing screen and search (`[advisor]`). The objective
@@ -45,6 +46,14 @@ pub struct AdvisorSpec {
     pub grid_points: usize,
     /// Mounting tolerance of gear 3 on its shaft, degrees, in [0, 10]; default 0.5.
     pub mounting_tolerance_deg: f64,
+    /// How the objective finds each steady state: `"auto"` (default: Newton
+    /// shooting for periodic orbits where the cost model says it is faster
+    /// than the automatic transient, i.e. lightly damped designs),
+    /// `"integrate"` (always the integration) or `"shooting"` (always
+    /// shooting, the integration as the fallback where no stable periodic
+    /// orbit exists); docs/advice.md section 1a. Omitted from JSON at its default.
+    #[serde(skip_serializing_if = "SteadyState::is_auto")]
+    pub steady_state: SteadyState,
 }
 
 impl Default for AdvisorSpec {
@@ -62,6 +71,7 @@ impl Default for AdvisorSpec {
             spread_threshold_pct: 1.0,
             grid_points: 12,
             mounting_tolerance_deg: 0.5,
+            steady_state: SteadyState::Auto,
         }
     }
 }
@@ -81,6 +91,7 @@ pub(super) struct RawAdvisor {
     pub(super) spread_threshold_pct: Option<f64>,
     pub(super) grid_points: Option<i64>,
     pub(super) mounting_tolerance_deg: Option<f64>,
+    pub(super) steady_state: Option<String>,
 }
 
 /// Largest weight of `advisor.weights`: only the ratios of the weights
@@ -122,7 +133,18 @@ pub(super) fn check_advisor(raw: Option<RawAdvisor>) -> Result<AdvisorSpec> {
             )
         })?,
     };
+    let steady_state = match r.steady_state {
+        None => d.steady_state,
+        Some(w) => SteadyState::parse(&w).ok_or_else(|| {
+            Error::invalid(
+                "advisor.steady_state",
+                format!("{w:?}"),
+                "one of \"auto\", \"integrate\", \"shooting\"",
+            )
+        })?,
+    };
     Ok(AdvisorSpec {
+        steady_state,
         speeds: match r.speeds {
             None => d.speeds,
             Some(v) => int_or_auto("advisor.speeds", v, (1, 2049))?.map(|v| v as usize),

@@ -742,6 +742,16 @@ const KEYS: &[Key] = &[
         "Mounting tolerance of gear 3 on its shaft, degrees, in [0, 10]; default 0.5.",
         "0.5",
     ),
+    key(
+        "advisor",
+        "steady_state",
+        Both,
+        "Steady states of the objective: \"auto\" (periodic orbits by Newton shooting where \
+         that is faster than the transient, i.e. lightly damped designs), \"integrate\" or \
+         \"shooting\" (the integration remains the fallback where no stable orbit exists); \
+         default \"auto\".",
+        "\"auto\"",
+    ),
 ];
 
 /// The sections in the order a template writes them, with a one-line title.
