@@ -83,7 +83,13 @@ fn orbit_objective_agrees_with_the_integration_on_a_lightly_damped_design() {
         }
         // The objective's own tolerance is 0.5 % (objective_tol_pct); the
         // two agree to the transient's tolerance.
-        assert!(dj < 1e-5, "phi2 {}: J {} vs {}", ea.phi2, ea.value, eb.value);
+        assert!(
+            dj < 1e-5,
+            "phi2 {}: J {} vs {}",
+            ea.phi2,
+            ea.value,
+            eb.value
+        );
     }
     println!(
         "lightly damped Table 2 train, 9 speeds x 2 branches x 4 phasings: integration {ti:.3} s, \
@@ -178,12 +184,18 @@ fn auto_shoots_only_for_lightly_damped_designs() {
         (LIGHT.0, LIGHT.1, false),
         (
             "designs/paper-table2.toml",
-            &["shaft.damping_ratio=0.001", "mesh.damping_ratio=[0.03,0.03]"],
+            &[
+                "shaft.damping_ratio=0.001",
+                "mesh.damping_ratio=[0.03,0.03]",
+            ],
             true,
         ),
         (
             "designs/ev-reducer.toml",
-            &["shaft.damping_ratio=0.001", "mesh.damping_ratio=[0.03,0.03]"],
+            &[
+                "shaft.damping_ratio=0.001",
+                "mesh.damping_ratio=[0.03,0.03]",
+            ],
             true,
         ),
         ("designs/paper-20-20.toml", &[], true),
@@ -221,5 +233,8 @@ fn steady_state_setting_is_checked() {
     let sets = [DesignOverride::parse("advisor.steady_state=guess").unwrap()];
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/paper-40-20.toml");
     let e = load_design_with(&p, &sets).unwrap_err().to_string();
-    assert!(e.contains("advisor.steady_state") && e.contains("shooting"), "{e}");
+    assert!(
+        e.contains("advisor.steady_state") && e.contains("shooting"),
+        "{e}"
+    );
 }
