@@ -1163,3 +1163,80 @@ fn cli_follow_doubling_adds_the_doubled_branches() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(v.get("doubled").is_none());
 }
+
+#[test]
+fn cli_follow_doubling_counts_in_the_budget_estimate() {
+    // The estimate adds two branches of orbits of twice the period, each up
+    // to --max-points orbits (6 corrector evaluations of 26 plain steps per
+    // step with the variational equations, one more run for the switch).
+    let dry = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec![
+            "designs/paper-40-20.toml",
+            "--omega1",
+            "1.5:2.1",
+            "--no-sweep",
+            "--max-points",
+            "100",
+            "--dry-run",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let o = gearopt_orbits(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let (plain, follow) = (dry(&[]), dry(&["--follow-doubling"]));
+    let steps = |v: &serde_json::Value| v["steps"].as_u64().unwrap();
+    // 40/20 at 200 steps per Tp: an orbit of 2 Tp is 400 steps.
+    let doubled_orbit = 2 * 400u64;
+    assert_eq!(
+        steps(&follow) - steps(&plain),
+        2 * 101 * 6 * doubled_orbit * 26,
+        "{plain}\n{follow}"
+    );
+    assert_eq!(
+        follow["simulations"].as_u64().unwrap() - plain["simulations"].as_u64().unwrap(),
+        200
+    );
+    // A step budget between the two: enough without, refused with the flag named.
+    let limit = ((steps(&plain) + steps(&follow)) / 2).to_string();
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "designs/paper-40-20.toml",
+            "--omega1",
+            "1.5:2.1",
+            "--no-sweep",
+            "--max-points",
+            "100",
+            "--max-steps",
+            &limit,
+            "--dry-run",
+        ];
+        args.extend_from_slice(extra);
+        gearopt_orbits(&args)
+    };
+    assert!(run(&[]).status.success());
+    let o = run(&["--follow-doubling"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    // --dry-run prints the estimate and exits 0 even above a budget; the
+    // real run is refused with exit 2 naming the doubled branches.
+    assert!(o.status.success(), "{err}");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let o = gearopt_orbits(&[
+        "designs/paper-40-20.toml",
+        "--omega1",
+        "1.5:2.1",
+        "--no-sweep",
+        "--max-points",
+        "100",
+        "--max-steps",
+        &limit,
+        "--follow-doubling",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--follow-doubling"), "{err}");
+}

@@ -98,6 +98,11 @@ fn steps(s: &str) -> Result<StepsPerPeriod, String> {
 /// Corrector evaluations per accepted orbit assumed by the estimate (the
 /// paper branch averages about 3, special points included).
 const EVALS_PER_POINT: u64 = 6;
+/// Branches of twice the period the estimate assumes `--follow-doubling`
+/// follows (the number of period doublings is known only once the branch
+/// is computed; the paper design's primary resonance has two), each up to
+/// `--max-points` orbits of twice the period.
+const DOUBLED_BRANCHES_ESTIMATE: u64 = 2;
 /// Cost of one RK4 step with the 6x6 variational equations and the two
 /// parameter differences, in plain RK4 steps (measured: about 22 + 2).
 const VARIATIONAL_STEP_COST: u64 = 26;
@@ -418,6 +423,23 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         output_bytes: a.max_points as u64 * 1200,
         sets: 0,
     };
+    // `--follow-doubling`: DOUBLED_BRANCHES_ESTIMATE more branches of
+    // orbits of twice the period, each with its own switch (one Newton run).
+    let doubled_work = if a.follow_doubling {
+        let per_branch = Work {
+            simulations: a.max_points as u64,
+            steps: (a.max_points as u64 + 1)
+                .saturating_mul(EVALS_PER_POINT)
+                .saturating_mul(2 * orbit_steps)
+                .saturating_mul(VARIATIONAL_STEP_COST),
+            memory_bytes: branch_work.memory_bytes,
+            output_bytes: a.max_points as u64 * 1200,
+            sets: 0,
+        };
+        per_branch.times(DOUBLED_BRANCHES_ESTIMATE)
+    } else {
+        Work::default()
+    };
     let sweep_work = if sweep_omegas.is_empty() {
         Work::default()
     } else {
@@ -431,15 +453,23 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
             (400, 0),
         )?
     };
-    let work = branch_work.then(sweep_work);
+    let work = branch_work.then(doubled_work).then(sweep_work);
     if a.dry_run {
         return print_dry_run("orbits", &work, &a.budget, a.json);
     }
     a.budget.check(
         &work,
         &format!(
-            "orbits over {flag} (at most {} orbits of {orbit_steps} steps with variational equations{})",
+            "orbits over {flag} (at most {} orbits of {orbit_steps} steps with variational equations{}{})",
             a.max_points,
+            if a.follow_doubling {
+                format!(
+                    ", {DOUBLED_BRANCHES_ESTIMATE} doubled branches of as many orbits of twice the period \
+                     (--follow-doubling)"
+                )
+            } else {
+                String::new()
+            },
             if sweep_omegas.is_empty() {
                 String::new()
             } else {
