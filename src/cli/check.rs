@@ -220,6 +220,16 @@ pub fn print_check(r: &CheckReport) -> Result<()> {
             _ => String::new(),
         }
     )?;
+    if let Some(c) = o.steady_states {
+        outln!(
+            "  steady states at the optimum: {} of {} points as periodic orbits, {} integrated \
+             (no stable orbit), {} integrated after an aperiodic point (docs/advice.md 1a)",
+            c.orbits,
+            c.orbits + c.fallbacks + c.skipped,
+            c.fallbacks,
+            c.skipped
+        )?;
+    }
     if o.unconverged_points > 0 {
         outln!(
             "  warning: {} points of the optimum's sweeps did not reach their transient tolerance",

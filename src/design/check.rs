@@ -99,6 +99,11 @@ pub struct ObjectiveSummary {
     pub uncertainty_reduction_pp: f64,
     /// Points of the optimum's evaluation whose transient did not converge.
     pub unconverged_points: usize,
+    /// How the optimum's points were found when the objective shoots
+    /// periodic orbits (`[advisor] steady_state`, docs/advice.md section
+    /// 1a); omitted when it integrates.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub steady_states: Option<crate::design::steady::SteadyCounts>,
     /// The objective's definition (weights, directions, speeds, settings).
     pub definition: BandObjective,
 }
@@ -688,6 +693,7 @@ pub fn check_design_with(
         uncertainty_pct,
         uncertainty_reduction_pp: uncertainty_pp,
         unconverged_points: best_eval.unconverged(),
+        steady_states: best_eval.steady_counts(),
         definition: objective.clone(),
     };
     let rating = super::rate::rate_design(design, &loads)?;

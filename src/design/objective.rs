@@ -188,6 +188,16 @@ impl BandEval {
         self.points().filter(|p| p.source == source).count()
     }
 
+    /// The points by source when the objective shot them, `None` when
+    /// every point was integrated by an objective that does not shoot.
+    pub fn steady_counts(&self) -> Option<steady::SteadyCounts> {
+        (self.count(Source::Integration) < self.points().count()).then(|| steady::SteadyCounts {
+            orbits: self.count(Source::Orbit),
+            fallbacks: self.count(Source::Fallback),
+            skipped: self.count(Source::Skipped),
+        })
+    }
+
     /// Largest dynamic factor per stage over the band and the branches, with
     /// the `Omega1` where it occurs.
     pub fn max_dynamic_factor(&self) -> [(f64, f64); 2] {

@@ -228,6 +228,17 @@ pub fn auto_uses_orbits(train: &GearTrain, band: [f64; 2], settings: &SimSetting
         && mean_transient_periods(train, band, settings) >= AUTO_MIN_SYSTEM_PERIODS
 }
 
+/// How the points of an evaluation were found, when the objective shoots.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct SteadyCounts {
+    /// Points found as stable periodic orbits ([`Source::Orbit`]).
+    pub orbits: usize,
+    /// Points integrated after a rejected orbit ([`Source::Fallback`]).
+    pub fallbacks: usize,
+    /// Points integrated without an attempt ([`Source::Skipped`]).
+    pub skipped: usize,
+}
+
 /// Why shooting gave no acceptable orbit at a point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]

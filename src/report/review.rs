@@ -474,6 +474,18 @@ fn convergence_section(check: &CheckReport) -> String {
             String::new()
         }
     );
+    if let Some(c) = o.steady_states {
+        let _ = writeln!(
+            md,
+            "Steady states: {} of the optimum's {} points were found as Floquet-stable periodic orbits \
+             (Newton shooting, docs/advice.md section 1a), {} were integrated where no stable orbit \
+             was accepted and {} after an aperiodic point.\n",
+            c.orbits,
+            c.orbits + c.fallbacks + c.skipped,
+            c.fallbacks,
+            c.skipped
+        );
+    }
     let _ = writeln!(
         md,
         "Refinement steps (the best and worst phasing of each grid's phasing grid, on that grid and on the grid with \
