@@ -199,6 +199,12 @@ fn auto_shoots_only_for_lightly_damped_designs() {
             true,
         ),
         ("designs/paper-20-20.toml", &[], true),
+        // A fixed transient defines the objective by its length: no orbits.
+        (
+            "designs/paper-20-20.toml",
+            &["numerics.transient_periods=3000"],
+            false,
+        ),
     ] {
         let (d, t) = design(path, sets);
         let o = objective(&d, &t, 5);

@@ -141,9 +141,10 @@ impl Source {
 /// whole system periods).
 pub const SEED_TP: u64 = 4;
 
-/// Newton iterations of one shooting attempt (a stable orbit from the seed
-/// converges in 3-8 on the shipped designs; a point without an orbit should
-/// not cost more than the integration it falls back to).
+/// Newton iterations of one shooting attempt (from the previous speed's
+/// state a stable orbit converges in 1-3: the map is piecewise affine; a
+/// point without an orbit should not cost more than the integration it
+/// falls back to).
 pub const MAX_NEWTON: usize = 12;
 
 /// Transitions of the seed's last Poincare points that
@@ -220,11 +221,13 @@ pub fn mean_transient_periods(train: &GearTrain, band: [f64; 2], settings: &SimS
 }
 
 /// Whether [`SteadyState::Auto`] shoots for `train` on the band `[lo, hi]`
-/// (Omega1) with `settings`: when [`mean_transient_periods`] is at least
-/// [`AUTO_MIN_SYSTEM_PERIODS`] (lightly damped designs) and the runs start
-/// at tau = 0.
+/// (Omega1) with `settings`: when the transient is automatic (a fixed
+/// transient defines the objective by its length, which an orbit does not
+/// reproduce), the runs start at tau = 0, and [`mean_transient_periods`] is
+/// at least [`AUTO_MIN_SYSTEM_PERIODS`] (lightly damped designs).
 pub fn auto_uses_orbits(train: &GearTrain, band: [f64; 2], settings: &SimSettings) -> bool {
-    settings.start_offset_tp == 0
+    settings.transient == Transient::Auto
+        && settings.start_offset_tp == 0
         && mean_transient_periods(train, band, settings) >= AUTO_MIN_SYSTEM_PERIODS
 }
 
