@@ -183,13 +183,14 @@ pub fn in_linear_neighbourhood(seed: &[[f64; 6]], y: &[f64; 6], m: &crate::orbit
 }
 
 /// [`SteadyState::Auto`] shoots when the automatic transient's linear
-/// estimate, averaged over the band, is at least this many system periods
-/// (measured, BENCHMARKS.md: at 230-280 system periods shooting was 2.3
-/// times faster on lightly damped variants of the shipped designs, at 100
-/// (designs/ev-reducer.toml) 0.7-1.0 times, and in between 1.2-1.8 times
-/// depending on how much of the band separates or is aperiodic, within the
-/// timing noise of a shared machine; the rule keeps the integration unless
-/// the gain is clear).
+/// estimate, averaged over the band, is at least this many system periods.
+/// Measured (BENCHMARKS.md, single thread, objective alone): 0.6-1.0 times
+/// the integration's speed at 100 (designs/ev-reducer.toml), 1.2-1.8 at
+/// 66-319 (paper-table2, paper-40-20), 1.5-2.7 from 281 up on periodic
+/// designs, 1.1 on a lightly damped one with chaotic stretches; a whole
+/// `check` 1.8 times faster at 637 (paper-20-20) and 4.2 at 666 (a lightly
+/// damped Table 2 train). The rule keeps the integration unless the gain
+/// is clear.
 pub const AUTO_MIN_SYSTEM_PERIODS: f64 = 400.0;
 
 /// Speeds of [`mean_transient_periods`]'s average, uniform over the band.
