@@ -428,6 +428,30 @@ fn sweep_in_lanes_equals_the_scalar_sweep() {
         &|_| {},
     );
     assert!(a.is_err() && b.is_err());
+    // Continuation: the error is the first failing phasing's, in both
+    // (the lane path stops the lines after it early).
+    for mode in [Sweep::Up, Sweep::Both] {
+        let a = sweep(
+            &unstable,
+            &[1.0, 1.2, 1.4],
+            &phis,
+            mode,
+            &long,
+            &[1e6; 6],
+            &|_| {},
+        );
+        let b = sweep_scalar(
+            &unstable,
+            &[1.0, 1.2, 1.4],
+            &phis,
+            mode,
+            &long,
+            &[1e6; 6],
+            &|_| {},
+        );
+        let run = |r: gearopt::Result<Vec<SweepPoint>>| r.map(|_| ()).unwrap_err().to_string();
+        assert_eq!(run(a), run(b), "{mode:?}");
+    }
 }
 
 /// The `gearopt sweep` CSV columns, written as the CLI writes them.

@@ -17,10 +17,10 @@ use super::response::{Dofs, Period, Response, SimSettings, simulate};
 use crate::error::{Error, Result};
 use crate::model::GearTrain;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// How consecutive frequencies are started.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Direction {
     /// Every point starts from the design's initial state.
@@ -57,7 +57,7 @@ impl Sweep {
 }
 
 /// One point of a sweep: the response summary that sweeps report.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepPoint {
     /// Stage-1 dimensionless mesh frequency.
     pub omega1: f64,
@@ -326,6 +326,10 @@ fn continuation_lanes(
     let isa = Isa::detect();
     let sizes = lanes::group_sizes(phis.len(), isa, rayon::current_num_threads());
     let starts = lanes::group_starts(&sizes);
+    // The sweep's error is that of the first failing phasing in output
+    // order (as in `sweep_scalar`): once a phasing has failed, the lines
+    // after it stop, those before it run on.
+    let first_failed = std::sync::atomic::AtomicUsize::new(usize::MAX);
     let per_group: Vec<Vec<Result<Vec<SweepPoint>>>> = starts
         .par_iter()
         .zip(&sizes)
@@ -339,7 +343,10 @@ fn continuation_lanes(
                     _ => omegas.to_vec(),
                 };
                 for &w in &order {
-                    let active: Vec<usize> = (0..n).filter(|&k| lines[k].is_ok()).collect();
+                    let stop = first_failed.load(std::sync::atomic::Ordering::Relaxed);
+                    let active: Vec<usize> = (0..n)
+                        .filter(|&k| lines[k].is_ok() && first + k < stop)
+                        .collect();
                     if active.is_empty() {
                         break;
                     }
@@ -354,7 +361,11 @@ fn continuation_lanes(
                                     v.push(SweepPoint::new(&r, d));
                                 }
                             }
-                            Err(e) => lines[k] = Err(e),
+                            Err(e) => {
+                                lines[k] = Err(e);
+                                first_failed
+                                    .fetch_min(first + k, std::sync::atomic::Ordering::Relaxed);
+                            }
                         }
                     }
                     progress(active.len() as u64);
@@ -363,6 +374,8 @@ fn continuation_lanes(
             Ok(lines)
         })
         .collect::<Result<_>>()?;
+    // Lines before the first failure ran to the end; those after it may
+    // have stopped early, but the error comes first.
     let mut out = Vec::with_capacity(phis.len() * omegas.len() * mode.directions().len());
     for line in per_group.into_iter().flatten() {
         out.extend(line?);
@@ -371,7 +384,7 @@ fn continuation_lanes(
 }
 
 /// Best and worst phasing at one speed, per measure.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DeclineMeasure {
     /// Largest value over the phasing grid.
     pub max: f64,
@@ -417,7 +430,7 @@ impl DeclineMeasure {
 }
 
 /// Phasing benefit at one speed, for each of the six RMS values.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Decline {
     /// Stage-1 dimensionless mesh frequency.
     pub omega1: f64,

@@ -80,6 +80,8 @@ pub struct BifurcationArgs {
     dry_run: bool,
     #[command(flatten)]
     budget: BudgetArgs,
+    #[command(flatten)]
+    shard: super::shard::ShardArgs,
 }
 
 /// Flags of `gearopt portrait`.
@@ -243,7 +245,27 @@ pub fn run_bifurcation(a: BifurcationArgs, quiet: bool) -> Result<()> {
         lyapunov_periods: a.lyapunov.then_some(a.lyapunov_periods),
     };
     let per_point = BIFURCATION_CSV_BYTES + if a.json { BIFURCATION_JSON_BYTES } else { 0 };
-    let work = bifurcation_work(
+    // Work items: the parameter values, each costed as its own diagram.
+    let costs = if !super::shard::needs_costs(&a.shard) {
+        Vec::new()
+    } else {
+        values
+            .iter()
+            .map(|v| {
+                let one = std::slice::from_ref(v);
+                let w = bifurcation_work(
+                    &train,
+                    param(a.param),
+                    one,
+                    &s,
+                    1,
+                    PointBytes { held: 0, output: 0 },
+                )?;
+                Ok(w.steps as f64)
+            })
+            .collect::<Result<Vec<f64>>>()?
+    };
+    let whole = bifurcation_work(
         &train,
         param(a.param),
         &values,
@@ -254,13 +276,14 @@ pub fn run_bifurcation(a: BifurcationArgs, quiet: bool) -> Result<()> {
             output: per_point,
         },
     )?;
+    let (work, share) = super::shard::work_share(&a.shard, &costs, whole)?;
     if a.dry_run {
         return print_dry_run("bifurcation", &work, &a.budget, a.json);
     }
     a.budget.check(
         &work,
         &format!(
-            "bifurcation over --range {} ({} values) x --points {}{}",
+            "bifurcation over --range {} ({} values) x --points {}{}{share}",
             a.range,
             values.len(),
             a.points,
@@ -273,16 +296,31 @@ pub fn run_bifurcation(a: BifurcationArgs, quiet: bool) -> Result<()> {
         threads(),
     )?;
     out_dir(&a.out)?;
-    let pb = progress_bar(values.len() as u64, quiet, "bifurcation");
-    let mut points = bifurcation(
-        &train,
-        param(a.param),
-        &values,
-        &s,
-        &design.initial_state,
-        &|n| pb.inc(n),
-    )?;
+    let mine = super::shard::share(&a.shard, values.len(), &costs)?;
+    let pb = progress_bar(mine.len() as u64, quiet, "bifurcation");
+    let study = super::shard::Study {
+        command: "bifurcation",
+        dir: &a.out,
+        items: values.len(),
+        costs,
+        min_chunk: 8 * threads(),
+        json: a.json,
+    };
+    let outcome = super::shard::run(&a.shard, study, quiet, |r| {
+        Ok(bifurcation(
+            &train,
+            param(a.param),
+            &values[r],
+            &s,
+            &design.initial_state,
+            &|n| pb.inc(n),
+        )?)
+    })?;
     pb.finish_and_clear();
+    let mut points = match outcome {
+        super::shard::Outcome::All(points) => points,
+        super::shard::Outcome::Part => return Ok(()),
+    };
     if a.param == ParamArg::SpeedRpm {
         for p in &mut points {
             p.value = speed_rpm(&train, p.omega1).unwrap_or(p.value);

@@ -24,7 +24,7 @@ use crate::model::GearTrain;
 use serde::Serialize;
 
 /// Which sweeps the objective averages over (`[advisor] directions`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Directions {
     /// Run-up, then run-down from the run-up's last state (default).
@@ -72,7 +72,7 @@ impl Directions {
 }
 
 /// One speed of one branch of an evaluation.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct BranchPoint {
     /// Stage-1 dimensionless mesh frequency.
     pub omega1: f64,
@@ -96,7 +96,7 @@ pub struct BranchPoint {
     /// for an orbit).
     pub converged: bool,
     /// How the steady state was found (omitted from JSON for the integration).
-    #[serde(skip_serializing_if = "Source::is_integration")]
+    #[serde(default, skip_serializing_if = "Source::is_integration")]
     pub source: Source,
 }
 
@@ -136,7 +136,7 @@ pub fn weighted(rms: &[f64; 6], weights: &[f64; 6]) -> f64 {
 }
 
 /// The objective at one phasing, with every branch.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct BandEval {
     /// Phasing (cycles).
     pub phi2: f64,
@@ -229,7 +229,7 @@ impl BandEval {
 }
 
 /// The band objective: speeds, weights, directions and the simulation settings.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct BandObjective {
     /// Stage-1 dimensionless mesh frequencies, ascending, uniform, both band ends.
     pub speeds: Vec<f64>,
@@ -242,7 +242,10 @@ pub struct BandObjective {
     /// How the steady states are found, resolved: `integrate` (what
     /// [`BandObjective::uniform`] gives; omitted from JSON) or `shooting`
     /// ([`BandObjective::with_steady_state`]).
-    #[serde(skip_serializing_if = "SteadyState::is_integrate")]
+    #[serde(
+        default = "SteadyState::integrate",
+        skip_serializing_if = "SteadyState::is_integrate"
+    )]
     pub steady_state: SteadyState,
 }
 
@@ -448,7 +451,7 @@ impl BandObjective {
 }
 
 /// Controls of the speed-grid refinement (`[advisor]`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct GridSettings {
     /// A fixed speed count (`advisor.speeds`): no refinement.
     pub fixed: Option<usize>,
@@ -508,7 +511,7 @@ pub fn start_speeds(band: [f64; 2], conditions: &[f64]) -> usize {
 /// One refinement step: the best and worst phasing of the coarse grid's
 /// phasing grid, evaluated on the coarse grid and on the grid with every
 /// interval halved.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct GridLevel {
     /// Speeds of the coarse grid.
     pub speeds: usize,

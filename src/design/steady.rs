@@ -71,7 +71,7 @@ use serde::Serialize;
 use std::f64::consts::PI;
 
 /// How the objective finds a steady state (`[advisor] steady_state`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SteadyState {
     /// Shooting where the cost model says it is faster (default), else integration.
@@ -113,13 +113,21 @@ impl SteadyState {
     pub fn is_auto(&self) -> bool {
         *self == SteadyState::Auto
     }
+
+    /// [`SteadyState::Integrate`] (serde's default of a resolved
+    /// objective: one written before the setting existed integrated).
+    pub fn integrate() -> Self {
+        SteadyState::Integrate
+    }
 }
 
-/// How one point of an evaluation was found.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+/// How one point of an evaluation was found ([`Source::Integration`] by
+/// default, also when read from a record written before sources existed).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Source {
     /// Integrated (the objective does not shoot).
+    #[default]
     Integration,
     /// A stable periodic orbit found by shooting, measured over whole orbits.
     Orbit,
@@ -233,7 +241,7 @@ pub fn auto_uses_orbits(train: &GearTrain, band: [f64; 2], settings: &SimSetting
 }
 
 /// How the points of an evaluation were found, when the objective shoots.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub struct SteadyCounts {
     /// Points found as stable periodic orbits ([`Source::Orbit`]).
     pub orbits: usize,
