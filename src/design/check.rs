@@ -99,6 +99,11 @@ pub struct ObjectiveSummary {
     pub uncertainty_reduction_pp: f64,
     /// Points of the optimum's evaluation whose transient did not converge.
     pub unconverged_points: usize,
+    /// How the optimum's points were found when the objective shoots
+    /// periodic orbits (`[advisor] steady_state`, docs/advice.md section
+    /// 1a); omitted when it integrates.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steady_states: Option<crate::design::steady::SteadyCounts>,
     /// The objective's definition (weights, directions, speeds, settings).
     pub definition: BandObjective,
 }
@@ -323,7 +328,10 @@ pub fn start_objective(
             start_speeds(band, &marks)
         }
     };
-    BandObjective::uniform(band, n, adv.weights, adv.directions, *settings)
+    Ok(
+        BandObjective::uniform(band, n, adv.weights, adv.directions, *settings)?
+            .with_steady_state(adv.steady_state, train),
+    )
 }
 
 /// Speed-grid refinement levels [`work_estimate`] assumes: one refinement
@@ -685,6 +693,7 @@ pub fn check_design_with(
         uncertainty_pct,
         uncertainty_reduction_pp: uncertainty_pp,
         unconverged_points: best_eval.unconverged(),
+        steady_states: best_eval.steady_counts(),
         definition: objective.clone(),
     };
     let rating = super::rate::rate_design(design, &loads)?;
@@ -802,7 +811,8 @@ pub fn band_loads(
 ) -> Result<Loads> {
     let (band, _) = band_of(design, train)?;
     let adv = &design.advisor;
-    let objective = BandObjective::uniform(band, speeds, adv.weights, adv.directions, *settings)?;
+    let objective = BandObjective::uniform(band, speeds, adv.weights, adv.directions, *settings)?
+        .with_steady_state(adv.steady_state, train);
     let fine = objective.refined();
     let y0 = &design.initial_state;
     let (coarse, dense) = rayon::join(
