@@ -18,11 +18,15 @@
 //! `l`'s result is therefore bit-identical to `simulate` at `phis[l]`, for
 //! every lane width and instruction set (asserted by `tests/lanes.rs`).
 //!
-//! **Dispatch.** The kernel is compiled three times on x86-64: for
-//! AVX-512F, for AVX2 and for the baseline (SSE2), and [`Isa::detect`] picks
-//! the widest one the CPU has at run time; other architectures get the
-//! baseline only. FMA is never enabled explicitly; AVX-512F implies it in
-//! LLVM, but without contraction flags no `a * b + c` is fused.
+//! **Dispatch.** The generic kernel is compiled for AVX2 and for the
+//! baseline (SSE2); the 8-lane kernel for AVX-512F is written with
+//! intrinsics in [`avx512`] (compiled from the generic code, LLVM turned its
+//! loops into masked gathers and scatters, four times slower than AVX2), and
+//! AVX-512F machines run 4-lane and 1-lane groups in the AVX2 kernel.
+//! [`Isa::detect`] picks the widest instruction set the CPU has at run time;
+//! other architectures get the baseline only. FMA is never enabled
+//! explicitly; AVX-512F implies it in LLVM, but without contraction flags no
+//! `a * b + c` is fused.
 //!
 //! **Every setting.** Each lane follows the scalar run's schedule on its
 //! own (fixed or automatic transient, full or periodic window), so lanes
@@ -33,6 +37,9 @@
 // Index loops over states and lanes keep each lane's expressions literally
 // those of the scalar path.
 #![allow(clippy::needless_range_loop)]
+
+#[cfg(target_arch = "x86_64")]
+mod avx512;
 
 use super::response::{
     Observables, Plan, Response, Schedule, SimSettings, TransientReport, TransientState, WindowEnd,
@@ -68,7 +75,7 @@ impl Isa {
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 => is_x86_feature_detected!("avx2"),
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => is_x86_feature_detected!("avx512f"),
+            Isa::Avx512 => is_x86_feature_detected!("avx512f") && is_x86_feature_detected!("avx2"),
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
         }
@@ -457,20 +464,6 @@ fn advance<const L: usize, const OBSERVE: bool>(
     r.j = j;
 }
 
-/// [`advance`] compiled for AVX-512F.
-///
-/// # Safety
-/// The CPU must support AVX-512F.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn advance_avx512<const L: usize, const OBSERVE: bool>(
-    r: &mut LaneRunner<'_, L>,
-    n: u64,
-    sums: &mut LaneSums<L>,
-) {
-    advance::<L, OBSERVE>(r, n, sums)
-}
-
 /// [`advance`] compiled for AVX2.
 ///
 /// # Safety
@@ -506,7 +499,10 @@ fn dispatch<const L: usize, const OBSERVE: bool>(
     match isa {
         // SAFETY: `simulate_lanes` rejects an `isa` the CPU does not support.
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => unsafe { advance_avx512::<L, OBSERVE>(r, n, sums) },
+        Isa::Avx512 if L == 8 => unsafe { avx512::advance::<L, OBSERVE>(r, n, sums) },
+        // SAFETY: as above (`Isa::is_supported` requires AVX2 with AVX-512F).
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => unsafe { advance_avx2::<L, OBSERVE>(r, n, sums) },
         // SAFETY: as above.
         #[cfg(target_arch = "x86_64")]
         Isa::Avx2 => unsafe { advance_avx2::<L, OBSERVE>(r, n, sums) },
