@@ -20,7 +20,7 @@
 //!
 //! **Dispatch.** The generic kernel is compiled for AVX2 and for the
 //! baseline (SSE2); the 8-lane kernel for AVX-512F is written with
-//! intrinsics in [`avx512`] (compiled from the generic code, LLVM turned its
+//! intrinsics in `lanes/avx512.rs` (compiled from the generic code, LLVM turned its
 //! loops into masked gathers and scatters, four times slower than AVX2), and
 //! AVX-512F machines run 4-lane and 1-lane groups in the AVX2 kernel.
 //! [`Isa::detect`] picks the widest instruction set the CPU has at run time;

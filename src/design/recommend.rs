@@ -590,7 +590,7 @@ pub struct Analysed {
 
 /// A recommendation up to the dynamics: the tooth sets enumerated, the
 /// lightest sized, and the first selection of sets to analyse
-/// ([`Prepared::chosen`]). Deterministic: every shard of a sharded run
+/// (`Prepared::chosen`). Deterministic: every shard of a sharded run
 /// prepares the same.
 pub struct Prepared<'a> {
     base: &'a Design,

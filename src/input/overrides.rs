@@ -145,7 +145,7 @@ pub(super) fn parse_override_value(text: &str) -> std::result::Result<toml::Valu
     }
 }
 
-/// [`load_design`] with overrides applied in order (later ones win).
+/// [`load_design`](crate::input::load_design) with overrides applied in order (later ones win).
 pub fn load_design_with(path: &Path, overrides: &[DesignOverride]) -> Result<Design> {
     let text = read_design_text(path)?;
     parse_design_with(&text, path, overrides)
