@@ -42,8 +42,8 @@
 mod avx512;
 
 use super::response::{
-    Observables, Plan, Response, Schedule, SimSettings, TransientReport, TransientState, WindowEnd,
-    WindowSums, check_finite, excitation_table, response_of, simulate,
+    Observables, Plan, Response, Schedule, SimSettings, Stage1Grid, TransientReport,
+    TransientState, WindowEnd, WindowSums, check_finite, excitation_rows, response_of, simulate,
 };
 use crate::error::{Error, Result};
 use crate::model::{Coefficients, Excitation, GearTrain, derivative_lanes};
@@ -590,6 +590,8 @@ struct Ctx<'a> {
     settings: &'a SimSettings,
     plan: Plan,
     schedule: Schedule,
+    /// The stage-1 grids every lane's table shares.
+    stage1: Stage1Grid,
     isa: Isa,
 }
 
@@ -645,6 +647,7 @@ fn run_lanes<const L: usize>(
         omega1,
         phis,
         settings,
+        stage1: Stage1Grid::new(train, &plan),
         plan,
         schedule,
         isa,
@@ -703,14 +706,21 @@ fn run_group<const L: usize>(
     let mut jobs = jobs;
     for (l, job) in jobs.iter_mut().enumerate() {
         let k = job.slot;
-        let t = job
-            .table
-            .take()
-            .unwrap_or_else(|| excitation_table(ctx.trains[k], ctx.omega1, ctx.phis[k], &ctx.plan));
-        for (row, ex) in table.iter_mut().zip(&t) {
+        let put = |row: &mut [[f64; L]; 8], ex: &Excitation| {
             for c in 0..8 {
                 row[c][l] = ex[c];
             }
+        };
+        match job.table.take() {
+            Some(t) => table.iter_mut().zip(&t).for_each(|(row, ex)| put(row, ex)),
+            None => excitation_rows(
+                ctx.trains[k],
+                ctx.omega1,
+                ctx.phis[k],
+                &ctx.plan,
+                &ctx.stage1,
+                |j, ex| put(&mut table[j], &ex),
+            ),
         }
     }
     for row in table.iter_mut() {

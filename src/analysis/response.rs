@@ -350,6 +350,28 @@ impl Plan {
     }
 }
 
+/// The stage-1 grids of an excitation table: the stiffness shape and
+/// `cos(2 pi psi1)` at the half steps of one mesh period. They depend only on
+/// the stage-1 shape and the plan's steps per mesh period, so the phasings of
+/// one speed (and trains that differ only in `e1`, `e2`) share them.
+pub(crate) struct Stage1Grid {
+    /// Shape `g1(psi1)`, mean one.
+    shape: Vec<f64>,
+    /// `cos(2 pi psi1)`.
+    cos: Vec<f64>,
+}
+
+impl Stage1Grid {
+    /// The grids of `train` (stage-1 shape) for `plan`.
+    pub(crate) fn new(train: &GearTrain, plan: &Plan) -> Self {
+        let half_steps = 2 * plan.n_p as usize;
+        Stage1Grid {
+            shape: train.shapes[0].eval_grid(half_steps, 0.0),
+            cos: cos_grid(half_steps, 0.0),
+        }
+    }
+}
+
 /// Excitation table over one system period, at every half step:
 /// `[kap1, F1 + e1 Omega1^2 cos(2 pi psi1), kap2, F2 + e2 Omega2^2 cos(2 pi psi2)]`.
 pub(crate) fn excitation_table(
@@ -358,6 +380,29 @@ pub(crate) fn excitation_table(
     phi2: f64,
     plan: &Plan,
 ) -> Vec<Excitation> {
+    let mut out = Vec::with_capacity(2 * plan.n_p as usize * plan.sys_tp as usize);
+    excitation_rows(
+        train,
+        omega1,
+        phi2,
+        plan,
+        &Stage1Grid::new(train, plan),
+        |_, row| out.push(row),
+    );
+    out
+}
+
+/// The rows of [`excitation_table`] in order, handed to `sink(j, row)`, with
+/// the stage-1 grids `s1` of `Stage1Grid::new(train, plan)` (same values,
+/// computed once for many phasings).
+pub(crate) fn excitation_rows(
+    train: &GearTrain,
+    omega1: f64,
+    phi2: f64,
+    plan: &Plan,
+    s1: &Stage1Grid,
+    mut sink: impl FnMut(usize, Excitation),
+) {
     let c = train.coefficients();
     let [_z1, z2, z3, _z4] = train.teeth.map(|z| z as u64);
     let half_steps = 2 * plan.n_p as u64;
@@ -366,10 +411,11 @@ pub(crate) fn excitation_table(
     let omega2 = train.omega2(omega1);
     let (e1, e2) = (p.e1 * omega1 * omega1, p.e2 * omega2 * omega2);
     // Stage 1 repeats every mesh period: one value per half step of Tp.
-    let g1 = train.shapes[0].eval_grid(half_steps as usize, 0.0);
-    let stage1: Vec<[f64; 2]> = cos_grid(half_steps as usize, 0.0)
-        .into_iter()
-        .zip(&g1)
+    debug_assert_eq!(s1.shape.len(), half_steps as usize);
+    let stage1: Vec<[f64; 2]> = s1
+        .cos
+        .iter()
+        .zip(&s1.shape)
         .map(|(c, g)| [*g, p.f1 + e1 * c])
         .collect();
     // psi1 = j / (2 N_p) exactly; psi2 = psi1 z3 / z2 - phi2 takes the
@@ -398,26 +444,24 @@ pub(crate) fn excitation_table(
     // (j z3 mod M) / d = j (z3 / d) mod m2, advanced without divisions.
     let step2 = ((z3 / d) % m2 as u64) as usize;
     let (mut i1, mut i2) = (0usize, 0usize);
-    (0..len)
-        .map(|_| {
-            let ([g1, x1], [g2, x2]) = (stage1[i1], stage2[i2]);
-            let mut row = c.excitation(g1, x1, g2, x2);
-            // Forces with the curve behind the series (see GearTrain::curves).
-            if let Some((k1, k2)) = &curves {
-                row[6] = k1[i1];
-                row[7] = k2[i2];
-            }
-            i1 += 1;
-            if i1 == half_steps as usize {
-                i1 = 0;
-            }
-            i2 += step2;
-            if i2 >= m2 {
-                i2 -= m2;
-            }
-            row
-        })
-        .collect()
+    for j in 0..len as usize {
+        let ([g1, x1], [g2, x2]) = (stage1[i1], stage2[i2]);
+        let mut row = c.excitation(g1, x1, g2, x2);
+        // Forces with the curve behind the series (see GearTrain::curves).
+        if let Some((k1, k2)) = &curves {
+            row[6] = k1[i1];
+            row[7] = k2[i2];
+        }
+        sink(j, row);
+        i1 += 1;
+        if i1 == half_steps as usize {
+            i1 = 0;
+        }
+        i2 += step2;
+        if i2 >= m2 {
+            i2 -= m2;
+        }
+    }
 }
 
 /// `cos(2 pi (k / m - offset))` for `k = 0..m`: exact `sin_cos` every 64

@@ -157,9 +157,7 @@ impl FourierShape {
     /// as [`FourierShape::eval`] does.
     pub fn eval_grid(&self, m: usize, offset: f64) -> Vec<f64> {
         if self.a.len() <= 16 || m < 2 {
-            return (0..m)
-                .map(|k| self.eval(k as f64 / m as f64 - offset))
-                .collect();
+            return self.eval_grid_direct(m, offset);
         }
         use rustfft::num_complex::Complex;
         let mut bins = vec![Complex::new(0.0, 0.0); m];
@@ -171,6 +169,35 @@ impl FourierShape {
         }
         inverse_fft(m).process(&mut bins);
         bins.iter().map(|c| 1.0 + c.re).collect()
+    }
+
+    /// [`FourierShape::eval`] at `psi_k = k / m - offset`, `k = 0..m`, with
+    /// the same operations per point, eight points at a time so that their
+    /// harmonic recurrences (one dependency chain per point) run side by
+    /// side: bit-identical to evaluating the points one by one.
+    fn eval_grid_direct(&self, m: usize, offset: f64) -> Vec<f64> {
+        const W: usize = 8;
+        let psi = |k: usize| k as f64 / m as f64 - offset;
+        let mut out = Vec::with_capacity(m);
+        let mut k0 = 0;
+        while k0 + W <= m {
+            let (mut s1, mut c1) = ([0.0; W], [0.0; W]);
+            for l in 0..W {
+                (s1[l], c1[l]) = (2.0 * PI * psi(k0 + l)).sin_cos();
+            }
+            let (mut c, mut s) = (c1, s1);
+            let mut g = [1.0; W];
+            for (a, b) in self.a.iter().zip(&self.b) {
+                for l in 0..W {
+                    g[l] += a * c[l] + b * s[l];
+                    (c[l], s[l]) = (c[l] * c1[l] - s[l] * s1[l], s[l] * c1[l] + c[l] * s1[l]);
+                }
+            }
+            out.extend_from_slice(&g);
+            k0 += W;
+        }
+        out.extend((k0..m).map(|k| self.eval(psi(k))));
+        out
     }
 
     /// RMS of `g_fit(psi_j) - g_true(psi_j)` over mean-normalised `samples`
