@@ -11,15 +11,30 @@
 //! (`ln(1/tol) / sigma`, capped); a run that keeps contracting past it may
 //! take up to `transient_cap_periods`, still bounded.
 
+use super::lanes::Isa;
 use super::response::{Plan, SimSettings, Transient};
 use crate::error::{Error, Result};
 use crate::model::{Excitation, GearTrain, Modal};
 use serde::Serialize;
 
-/// Measured cost of one RK4 step of the tabulated integrator, ns, single
-/// thread (BENCHMARKS.md: 35-37 ns on the project machine). Used only to
-/// turn a step count into an approximate time.
+/// Measured cost of one RK4 step of the tabulated integrator on the scalar
+/// path, ns, single thread (BENCHMARKS.md: 35-50 ns on the project's
+/// machines). Used only to turn a step count into an approximate time: the
+/// upper end of the estimate (work that runs one simulation at a time).
 pub const NS_PER_STEP: f64 = 36.0;
+
+/// Measured cost of one simulation-step in the full lane groups of `isa`,
+/// ns, single thread (BENCHMARKS.md, issue 10: AVX-512F 8 lanes 6.5 ns on
+/// Zen 5; AVX2 8 lanes 8.3 ns on Zen 5 and 13.8 ns on Zen 2; the baseline's
+/// 4 lanes 18-22 ns). The lower end of the time estimate (bulk work, all
+/// in lanes); like [`NS_PER_STEP`] only for display.
+pub fn ns_per_lane_step(isa: Isa) -> f64 {
+    match isa {
+        Isa::Avx512 => 6.5,
+        Isa::Avx2 => 10.0,
+        Isa::Baseline => 20.0,
+    }
+}
 
 /// Default step budget of one run: 5e10 RK4 steps, about 30 minutes on one
 /// core at [`NS_PER_STEP`] (the built-in `recommend --ratio 2.57` takes
@@ -79,9 +94,15 @@ pub struct Work {
 
 impl Work {
     /// Approximate wall time, s, on `threads` threads at [`NS_PER_STEP`]
-    /// (integration only).
+    /// (integration only, every step on the scalar path: the upper end).
     pub fn seconds(&self, threads: usize) -> f64 {
         self.steps as f64 * NS_PER_STEP * 1e-9 / threads.max(1) as f64
+    }
+
+    /// Approximate wall time, s, on `threads` threads if every step runs
+    /// in the lanes of `isa` ([`ns_per_lane_step`]: the lower end).
+    pub fn seconds_in_lanes(&self, threads: usize, isa: Isa) -> f64 {
+        self.steps as f64 * ns_per_lane_step(isa) * 1e-9 / threads.max(1) as f64
     }
 
     /// Sum of two runs done one after the other: counts add, memory is the

@@ -6,8 +6,10 @@ use super::input_error;
 use super::output::{json, out, outln};
 use anyhow::Result;
 use gearopt::analysis::budget::{
-    Budget, Exceeded, MEMORY_FRACTION, NS_PER_STEP, Resource, Work, total_memory_bytes,
+    Budget, Exceeded, MEMORY_FRACTION, NS_PER_STEP, Resource, Work, ns_per_lane_step,
+    total_memory_bytes,
 };
+use gearopt::analysis::lanes::Isa;
 use serde::Serialize;
 
 /// `--force`, `--max-steps`, `--max-memory-mb`: the budget of a run.
@@ -85,14 +87,35 @@ pub fn duration(s: f64) -> String {
     }
 }
 
+/// The time estimate of `w` on `n` threads: from all steps in the lanes of
+/// this CPU's instruction set to all on the scalar path.
+fn time_range(w: &Work, n: usize) -> String {
+    let isa = Isa::detect();
+    format!(
+        "{} to {}",
+        duration(w.seconds_in_lanes(n, isa)),
+        duration(w.seconds(n))
+    )
+}
+
+/// The per-step costs behind [`time_range`].
+fn rates() -> String {
+    format!(
+        "{} ns per step in {:?} lanes to {NS_PER_STEP} ns per step on the scalar path",
+        ns_per_lane_step(Isa::detect()),
+        Isa::detect()
+    )
+}
+
 fn refusal(w: &Work, ex: &Exceeded, what: &str, n: usize) -> anyhow::Error {
     let msg = match ex.resource {
         Resource::Steps => format!(
-            "{what}: estimated {:.3e} RK4 steps in {} simulations (about {} on {n} threads at {NS_PER_STEP} ns per step), \
+            "{what}: estimated {:.3e} RK4 steps in {} simulations (about {} on {n} threads, {}), \
              above the step budget of {:.3e} steps; reduce the work, or raise the budget with --max-steps N or --force",
             ex.estimate as f64,
             w.simulations,
-            duration(w.seconds(n)),
+            time_range(w, n),
+            rates(),
             ex.budget as f64
         ),
         Resource::Memory => format!(
@@ -125,8 +148,14 @@ struct DryRun<'a> {
     #[serde(flatten)]
     work: &'a Work,
     threads: usize,
+    /// Scalar-path cost per step, ns, and the time at it (upper end).
     ns_per_step: f64,
     seconds: f64,
+    /// Instruction set of the lane kernel on this CPU, its cost per
+    /// simulation-step, ns, and the time if every step runs in lanes.
+    isa: String,
+    ns_per_lane_step: f64,
+    seconds_in_lanes: f64,
     budget: Budget,
     within_budget: bool,
 }
@@ -145,6 +174,9 @@ pub fn print_dry_run(command: &str, w: &Work, b: &BudgetArgs, as_json: bool) -> 
                 threads: n,
                 ns_per_step: NS_PER_STEP,
                 seconds: w.seconds(n),
+                isa: format!("{:?}", Isa::detect()),
+                ns_per_lane_step: ns_per_lane_step(Isa::detect()),
+                seconds_in_lanes: w.seconds_in_lanes(n, Isa::detect()),
                 budget,
                 within_budget: within,
             })?
@@ -152,10 +184,11 @@ pub fn print_dry_run(command: &str, w: &Work, b: &BudgetArgs, as_json: bool) -> 
     }
     outln!("Estimate of {command} (dry run, nothing computed)")?;
     outln!(
-        "  {} simulations, {:.3e} RK4 steps: about {} on {n} threads at {NS_PER_STEP} ns per step",
+        "  {} simulations, {:.3e} RK4 steps: about {} on {n} threads ({})",
         w.simulations,
         w.steps as f64,
-        duration(w.seconds(n))
+        time_range(w, n),
+        rates()
     )?;
     if w.sets > 0 {
         outln!("  {} tooth sets (estimate)", w.sets)?;
