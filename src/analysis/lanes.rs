@@ -81,6 +81,15 @@ impl Isa {
         }
     }
 
+    /// The instruction set's usual name: "AVX-512F", "AVX2" or "baseline".
+    pub fn name(self) -> &'static str {
+        match self {
+            Isa::Baseline => "baseline",
+            Isa::Avx2 => "AVX2",
+            Isa::Avx512 => "AVX-512F",
+        }
+    }
+
     /// Every instruction set this CPU supports, narrowest first.
     pub fn supported() -> Vec<Isa> {
         [Isa::Baseline, Isa::Avx2, Isa::Avx512]

@@ -87,35 +87,28 @@ pub fn duration(s: f64) -> String {
     }
 }
 
-/// The time estimate of `w` on `n` threads: from all steps in the lanes of
-/// this CPU's instruction set to all on the scalar path.
+/// The time estimate of `w` on `n` threads, from all steps in the lanes
+/// of this CPU's instruction set to all on the scalar path, with the
+/// per-step costs behind it.
 fn time_range(w: &Work, n: usize) -> String {
     let isa = Isa::detect();
     format!(
-        "{} to {}",
+        "{} to {} on {n} threads, {} ns per step in {} lanes to {NS_PER_STEP} ns per step on the scalar path",
         duration(w.seconds_in_lanes(n, isa)),
-        duration(w.seconds(n))
-    )
-}
-
-/// The per-step costs behind [`time_range`].
-fn rates() -> String {
-    format!(
-        "{} ns per step in {:?} lanes to {NS_PER_STEP} ns per step on the scalar path",
-        ns_per_lane_step(Isa::detect()),
-        Isa::detect()
+        duration(w.seconds(n)),
+        ns_per_lane_step(isa),
+        isa.name()
     )
 }
 
 fn refusal(w: &Work, ex: &Exceeded, what: &str, n: usize) -> anyhow::Error {
     let msg = match ex.resource {
         Resource::Steps => format!(
-            "{what}: estimated {:.3e} RK4 steps in {} simulations (about {} on {n} threads, {}), \
+            "{what}: estimated {:.3e} RK4 steps in {} simulations (about {}), \
              above the step budget of {:.3e} steps; reduce the work, or raise the budget with --max-steps N or --force",
             ex.estimate as f64,
             w.simulations,
             time_range(w, n),
-            rates(),
             ex.budget as f64
         ),
         Resource::Memory => format!(
@@ -153,7 +146,7 @@ struct DryRun<'a> {
     seconds: f64,
     /// Instruction set of the lane kernel on this CPU, its cost per
     /// simulation-step, ns, and the time if every step runs in lanes.
-    isa: String,
+    isa: &'static str,
     ns_per_lane_step: f64,
     seconds_in_lanes: f64,
     budget: Budget,
@@ -163,6 +156,7 @@ struct DryRun<'a> {
 /// Print the estimate of `command` (`--dry-run`), as a line or as JSON.
 pub fn print_dry_run(command: &str, w: &Work, b: &BudgetArgs, as_json: bool) -> Result<()> {
     let n = threads();
+    let isa = Isa::detect();
     let budget = b.budget();
     let within = budget.check(w).is_none();
     if as_json {
@@ -174,9 +168,9 @@ pub fn print_dry_run(command: &str, w: &Work, b: &BudgetArgs, as_json: bool) -> 
                 threads: n,
                 ns_per_step: NS_PER_STEP,
                 seconds: w.seconds(n),
-                isa: format!("{:?}", Isa::detect()),
-                ns_per_lane_step: ns_per_lane_step(Isa::detect()),
-                seconds_in_lanes: w.seconds_in_lanes(n, Isa::detect()),
+                isa: isa.name(),
+                ns_per_lane_step: ns_per_lane_step(isa),
+                seconds_in_lanes: w.seconds_in_lanes(n, isa),
                 budget,
                 within_budget: within,
             })?
@@ -184,11 +178,10 @@ pub fn print_dry_run(command: &str, w: &Work, b: &BudgetArgs, as_json: bool) -> 
     }
     outln!("Estimate of {command} (dry run, nothing computed)")?;
     outln!(
-        "  {} simulations, {:.3e} RK4 steps: about {} on {n} threads ({})",
+        "  {} simulations, {:.3e} RK4 steps: about {}",
         w.simulations,
         w.steps as f64,
-        time_range(w, n),
-        rates()
+        time_range(w, n)
     )?;
     if w.sets > 0 {
         outln!("  {} tooth sets (estimate)", w.sets)?;

@@ -387,6 +387,28 @@ mod tests {
     }
 
     #[test]
+    fn short_series_grid_is_the_pointwise_evaluation_bit_for_bit() {
+        // Up to 16 harmonics the grid is summed directly, 8 points at a time;
+        // every point must be exactly `eval` (the tables of the scalar and
+        // lane paths depend on it), also in the remainder after the last 8.
+        for harmonics in [1, 7, 16] {
+            let f = FourierShape::rectangular(1.64, 1.7, harmonics).unwrap();
+            for (m, offset) in [(1, 0.0), (7, 0.25), (8, 0.1), (13, 0.3137), (800, 0.47)] {
+                let grid = f.eval_grid(m, offset);
+                assert_eq!(grid.len(), m);
+                for (k, g) in grid.iter().enumerate() {
+                    let point = f.eval(k as f64 / m as f64 - offset);
+                    assert_eq!(
+                        g.to_bits(),
+                        point.to_bits(),
+                        "{harmonics} harmonics, m {m}, k {k}: {g} vs {point}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
     fn bad_inputs_are_errors() {
         assert!(FourierShape::rectangular(0.9, 1.7, 7).is_err());
         assert!(FourierShape::rectangular(1.5, 0.5, 7).is_err());
