@@ -308,6 +308,19 @@ fn dry_runs_print_the_estimate_and_compute_nothing() {
     assert_eq!(v["within_budget"], false);
     assert!(v["steps"].as_u64().unwrap() > 201 * 200 * 50);
     assert!(v["seconds"].as_f64().unwrap() > 0.0);
+    assert!(v["steps_max"].as_u64().unwrap() >= v["steps"].as_u64().unwrap());
+    // An advisor run's transients are automatic: the most (every one to
+    // its cap, the sizing loop at its bounds) is stated beside the
+    // expected steps, in the text and in JSON.
+    let r = run(&["recommend", "--ratio", "2.57", "--dry-run", "--json"]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    let (steps, most) = (
+        v["steps"].as_u64().unwrap(),
+        v["steps_max"].as_u64().unwrap(),
+    );
+    assert!(most > 10 * steps, "steps {steps}, steps_max {most}");
+    assert!(v["seconds_max"].as_f64().unwrap() > v["seconds"].as_f64().unwrap());
     for args in [
         &["recommend", "--ratio", "2.57", "--dry-run"][..],
         &["reproduce", "--dry-run"][..],
@@ -316,6 +329,13 @@ fn dry_runs_print_the_estimate_and_compute_nothing() {
         assert_eq!(r.code, Some(0), "{}: {}", r.what, r.stderr);
         assert!(r.stdout.contains("simulations"), "{}", r.stdout);
     }
+    let r = run(&["recommend", "--ratio", "2.57", "--dry-run"]);
+    assert!(
+        r.stdout
+            .contains("if every automatic transient runs to its cap"),
+        "{}",
+        r.stdout
+    );
 }
 
 #[test]

@@ -81,8 +81,17 @@ pub fn total_memory_bytes() -> u64 {
 pub struct Work {
     /// Simulations (integrations of one operating point).
     pub simulations: u64,
-    /// RK4 steps over all simulations.
+    /// RK4 steps over all simulations: the expected count (every
+    /// automatic transient ends at its linear estimate, every converged
+    /// periodic response has the short window). The budget is checked on
+    /// it.
     pub steps: u64,
+    /// RK4 steps at most for the same simulations: every automatic
+    /// transient runs to its cap (`numerics.transient_cap_periods`) and
+    /// every window is the full one. Responses that do not settle
+    /// (quasi-periodic, chaotic, slowly decaying) run to the cap, so a run
+    /// lies between `steps` and this.
+    pub steps_max: u64,
     /// Peak memory, bytes: tables of the simulations in flight, results
     /// held, buffered output.
     pub memory_bytes: u64,
@@ -105,12 +114,19 @@ impl Work {
         self.steps as f64 * ns_per_lane_step(isa) * 1e-9 / threads.max(1) as f64
     }
 
+    /// Wall time, s, on `threads` threads of [`Work::steps_max`] on the
+    /// scalar path: the most the integration can take at [`NS_PER_STEP`].
+    pub fn seconds_max(&self, threads: usize) -> f64 {
+        self.steps_max as f64 * NS_PER_STEP * 1e-9 / threads.max(1) as f64
+    }
+
     /// Sum of two runs done one after the other: counts add, memory is the
     /// larger peak.
     pub fn then(self, o: Work) -> Work {
         Work {
             simulations: self.simulations.saturating_add(o.simulations),
             steps: self.steps.saturating_add(o.steps),
+            steps_max: self.steps_max.saturating_add(o.steps_max),
             memory_bytes: self.memory_bytes.max(o.memory_bytes),
             output_bytes: self.output_bytes.saturating_add(o.output_bytes),
             sets: self.sets.saturating_add(o.sets),
@@ -122,6 +138,7 @@ impl Work {
         Work {
             simulations: self.simulations.saturating_mul(n),
             steps: self.steps.saturating_mul(n),
+            steps_max: self.steps_max.saturating_mul(n),
             memory_bytes: self.memory_bytes,
             output_bytes: self.output_bytes.saturating_mul(n),
             sets: self.sets.saturating_mul(n),
@@ -248,6 +265,11 @@ pub struct SimWork {
     pub measure_tp: u64,
     /// RK4 steps of transient and window.
     pub steps: u64,
+    /// RK4 steps at most: the transient to its cap (an automatic one that
+    /// does not converge), the longest window (the full one, or the
+    /// fewest whole orbits of the longest detected period covering the
+    /// short window).
+    pub steps_max: u64,
     /// Peak bytes of the excitation table and its building grids.
     pub table_bytes: u64,
 }
@@ -255,8 +277,11 @@ pub struct SimWork {
 impl SimWork {
     /// The cost of [`super::simulate`] with `plan` (module doc).
     pub fn of(train: &GearTrain, omega1: f64, plan: &Plan, settings: &SimSettings) -> SimWork {
-        let transient_tp = match settings.transient {
-            Transient::Fixed(n) => plan.whole_systems(n as u64),
+        let (transient_tp, transient_max) = match settings.transient {
+            Transient::Fixed(n) => {
+                let n = plan.whole_systems(n as u64);
+                (n, n)
+            }
             Transient::Auto => {
                 let cap = plan.whole_systems(settings.transient_cap_periods as u64);
                 let tp_tau = 2.0 * std::f64::consts::PI / omega1;
@@ -265,11 +290,12 @@ impl SimWork {
                 } else {
                     f64::INFINITY
                 };
-                if need < cap as f64 {
+                let expected = if need < cap as f64 {
                     plan.whole_systems(need as u64).min(cap)
                 } else {
                     cap
-                }
+                };
+                (expected, cap)
             }
         };
         let full = plan.whole_systems(settings.measure_periods.max(1) as u64);
@@ -280,12 +306,22 @@ impl SimWork {
         } else {
             full
         };
+        // A periodic window covers whole orbits: at most `max_period`
+        // system periods when the orbit is longer than the full window.
+        let measure_max = if settings.periodic_window {
+            full.max((settings.max_period.max(1) as u64).saturating_mul(plan.sys_tp as u64))
+        } else {
+            full
+        };
         let n_p = plan.n_p as u64;
         SimWork {
             steps_per_period: plan.n_p,
             transient_tp,
             measure_tp,
             steps: (transient_tp + measure_tp).saturating_mul(n_p),
+            steps_max: transient_max
+                .saturating_add(measure_max)
+                .saturating_mul(n_p),
             table_bytes: table_bytes(train, plan),
         }
     }
@@ -322,10 +358,11 @@ pub fn sweep_work(
 ) -> Result<Work> {
     let (bytes_per_point, out_bytes_per_point) = point_bytes;
     let planner = Planner::new(train);
-    let (mut steps, mut table) = (0u64, 0u64);
+    let (mut steps, mut steps_max, mut table) = (0u64, 0u64, 0u64);
     for &w in omegas {
         let s = planner.simulation(w, settings)?;
         steps = steps.saturating_add(s.steps);
+        steps_max = steps_max.saturating_add(s.steps_max);
         table = table.max(s.table_bytes);
     }
     let per_speed = (phis as u64).saturating_mul(lines as u64);
@@ -333,6 +370,7 @@ pub fn sweep_work(
     Ok(Work {
         simulations: points,
         steps: steps.saturating_mul(per_speed),
+        steps_max: steps_max.saturating_mul(per_speed),
         memory_bytes: table
             .saturating_mul(threads.max(1) as u64)
             .saturating_add(points.saturating_mul(bytes_per_point)),
@@ -415,7 +453,7 @@ pub fn bifurcation_work(
         ..s.sim
     };
     let base = Planner::new(train);
-    let (mut steps, mut in_flight) = (0u64, 0u64);
+    let (mut steps, mut steps_max, mut in_flight) = (0u64, 0u64, 0u64);
     for &v in values {
         let (t, w, _) = param.apply(train, s.omega1, s.phi2, v)?;
         // Only the damping changes the modal facts (the step rule, sigma).
@@ -428,12 +466,14 @@ pub fn bifurcation_work(
         };
         let one = planner.simulation(w, &sim)?;
         steps = steps.saturating_add(one.steps);
+        steps_max = steps_max.saturating_add(one.steps_max);
         // The simulation's Poincare states (6 values per system period).
         let poincare = (one.measure_tp / sys_tp as u64 + 1).saturating_mul(48);
         let mut peak = one.table_bytes.saturating_add(poincare);
         if let Some(n) = s.lyapunov_periods {
             let l = LyapunovWork::of(&t, w, one.steps_per_period, n)?;
             steps = steps.saturating_add(l.steps);
+            steps_max = steps_max.saturating_add(l.steps);
             peak = peak.max(
                 l.table_bytes
                     .saturating_add(l.renormalisations.saturating_mul(16)),
@@ -445,6 +485,7 @@ pub fn bifurcation_work(
     Ok(Work {
         simulations: values.len() as u64,
         steps,
+        steps_max,
         memory_bytes: in_flight
             .saturating_mul(threads.max(1) as u64)
             .saturating_add(points.saturating_mul(bytes.held)),
@@ -543,6 +584,50 @@ mod tests {
         let w = Planner::new(&t).simulation(0.9, &a).unwrap();
         let r = simulate(&t, 0.9, 0.1, &a, &[0.0; 6], None).unwrap();
         assert_eq!(w.transient_tp, r.transient.target_periods);
+    }
+
+    #[test]
+    fn most_steps_bound_every_run_and_are_reached_at_the_cap() {
+        // 40/20 at a speed where the response settles: the run takes more
+        // than the expected steps only up to the most.
+        let t = GearTrain::paper(40, 20, 0.08);
+        let run_steps = |r: &crate::analysis::Response| {
+            (r.transient.periods + r.measure_periods) * r.steps_per_period as u64
+        };
+        for periodic_window in [false, true] {
+            let s = SimSettings {
+                periodic_window,
+                ..SimSettings::default()
+            };
+            for w in [0.5, 0.9, 1.3] {
+                let e = Planner::new(&t).simulation(w, &s).unwrap();
+                let r = simulate(&t, w, 0.1, &s, &[0.0; 6], None).unwrap();
+                assert!(e.steps <= e.steps_max);
+                assert!(run_steps(&r) <= e.steps_max, "omega1 {w}");
+            }
+        }
+        // A tolerance no response meets: the transient runs to its cap and
+        // the window is the full one, which is the most exactly. The
+        // linear estimate is the cap here too, so the expected steps fall
+        // short only by the window a converged periodic response has.
+        for periodic_window in [false, true] {
+            let s = SimSettings {
+                periodic_window,
+                transient_tol: 1e-300,
+                transient_cap_periods: 41,
+                ..SimSettings::default()
+            };
+            let e = Planner::new(&t).simulation(0.9, &s).unwrap();
+            let r = simulate(&t, 0.9, 0.1, &s, &[0.0; 6], None).unwrap();
+            assert_eq!(r.transient.periods, 42);
+            assert_eq!(run_steps(&r), e.steps_max);
+            assert_eq!(e.transient_tp, 42);
+            if periodic_window {
+                assert!(e.steps < e.steps_max);
+            } else {
+                assert_eq!(e.steps, e.steps_max);
+            }
+        }
     }
 
     #[test]

@@ -393,11 +393,11 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
     let settings = a.p.settings(a.e.settings()?);
     let train = gearopt::model::build::train_from_design(&base)?;
     let sim_settings = gearopt::model::build::settings_from(&base.numerics);
-    // Enumeration (every record kept), then about one check of the base
-    // design per analysed set.
+    // Enumeration (every record kept), then per analysed set about one
+    // check of the base design and its sizing loop.
     let analysed = a.p.analysed();
     let work = enumerate_work(&settings.enumerate, true)?.then(
-        gearopt::design::check::check_work(&base, &train, &sim_settings, threads())?
+        gearopt::design::recommend::set_work(&base, &train, &sim_settings, threads())?
             .times(analysed),
     );
     if a.dry_run {

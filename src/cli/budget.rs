@@ -89,11 +89,21 @@ pub fn duration(s: f64) -> String {
 
 /// The time estimate of `w` on `n` threads, from all steps in the lanes
 /// of this CPU's instruction set to all on the scalar path, with the
-/// per-step costs behind it.
+/// per-step costs behind it, and the most steps and time when transients
+/// run to their caps.
 fn time_range(w: &Work, n: usize) -> String {
     let isa = Isa::detect();
+    let most = if w.steps_max > w.steps {
+        format!(
+            "; at most {:.3e} steps ({} on the scalar path) if every automatic transient runs to its cap",
+            w.steps_max as f64,
+            duration(w.seconds_max(n))
+        )
+    } else {
+        String::new()
+    };
     format!(
-        "{} to {} on {n} threads, {} ns per step in {} lanes to {NS_PER_STEP} ns per step on the scalar path",
+        "{} to {} on {n} threads, {} ns per step in {} lanes to {NS_PER_STEP} ns per step on the scalar path{most}",
         duration(w.seconds_in_lanes(n, isa)),
         duration(w.seconds(n)),
         ns_per_lane_step(isa),
@@ -144,6 +154,8 @@ struct DryRun<'a> {
     /// Scalar-path cost per step, ns, and the time at it (upper end).
     ns_per_step: f64,
     seconds: f64,
+    /// The time of `steps_max` on the scalar path (the most).
+    seconds_max: f64,
     /// Instruction set of the lane kernel on this CPU, its cost per
     /// simulation-step, ns, and the time if every step runs in lanes.
     isa: &'static str,
@@ -168,6 +180,7 @@ pub fn print_dry_run(command: &str, w: &Work, b: &BudgetArgs, as_json: bool) -> 
                 threads: n,
                 ns_per_step: NS_PER_STEP,
                 seconds: w.seconds(n),
+                seconds_max: w.seconds_max(n),
                 isa: isa.name(),
                 ns_per_lane_step: ns_per_lane_step(isa),
                 seconds_in_lanes: w.seconds_in_lanes(n, isa),

@@ -451,6 +451,7 @@ pub fn run_portrait(a: PortraitArgs) -> Result<()> {
     let work = Work {
         simulations: 1,
         steps: sim.steps,
+        steps_max: sim.steps_max,
         // The table, and the orbit points kept for the two plots.
         memory_bytes: sim
             .table_bytes
@@ -552,6 +553,7 @@ pub fn run_lyapunov(a: LyapunovArgs) -> Result<()> {
     let work = Work {
         simulations: 1,
         steps: sim.steps.saturating_add(lw.steps),
+        steps_max: sim.steps_max.saturating_add(lw.steps),
         memory_bytes: sim
             .table_bytes
             .max(lw.table_bytes.saturating_add(history_bytes)),

@@ -409,13 +409,14 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     let orbit_steps = (a.period as u64)
         * first.steps_per_period as u64
         * planner.plan(range[0], &sim)?.sys_tp as u64;
+    let newton_steps = (a.max_points as u64)
+        .saturating_mul(EVALS_PER_POINT)
+        .saturating_mul(orbit_steps)
+        .saturating_mul(VARIATIONAL_STEP_COST);
     let branch_work = Work {
         simulations: a.max_points as u64,
-        steps: (a.max_points as u64)
-            .saturating_mul(EVALS_PER_POINT)
-            .saturating_mul(orbit_steps)
-            .saturating_mul(VARIATIONAL_STEP_COST)
-            .saturating_add(first.steps),
+        steps: newton_steps.saturating_add(first.steps),
+        steps_max: newton_steps.saturating_add(first.steps_max),
         memory_bytes: first
             .table_bytes
             .saturating_mul(3)
@@ -426,12 +427,14 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     // `--follow-doubling`: DOUBLED_BRANCHES_ESTIMATE more branches of
     // orbits of twice the period, each with its own switch (one Newton run).
     let doubled_work = if a.follow_doubling {
+        let steps = (a.max_points as u64 + 1)
+            .saturating_mul(EVALS_PER_POINT)
+            .saturating_mul(2 * orbit_steps)
+            .saturating_mul(VARIATIONAL_STEP_COST);
         let per_branch = Work {
             simulations: a.max_points as u64,
-            steps: (a.max_points as u64 + 1)
-                .saturating_mul(EVALS_PER_POINT)
-                .saturating_mul(2 * orbit_steps)
-                .saturating_mul(VARIATIONAL_STEP_COST),
+            steps,
+            steps_max: steps,
             memory_bytes: branch_work.memory_bytes,
             output_bytes: a.max_points as u64 * 1200,
             sets: 0,

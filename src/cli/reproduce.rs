@@ -85,7 +85,7 @@ fn estimate(designs: &PaperDesigns) -> Result<gearopt::analysis::budget::Work> {
     let mut all = vec![&designs.base, &designs.chaos];
     all.extend(designs.fig2.iter());
     all.extend(designs.table3.iter());
-    let (mut steps, mut table) = (0u64, 0u64);
+    let (mut steps, mut steps_max, mut table) = (0u64, 0u64, 0u64);
     for d in all {
         let train = train_from_design(d)?;
         let s = SimSettings {
@@ -95,12 +95,14 @@ fn estimate(designs: &PaperDesigns) -> Result<gearopt::analysis::budget::Work> {
         };
         let w = Planner::new(&train).simulation(1.0, &s)?;
         steps = steps.max(w.steps);
+        steps_max = steps_max.max(w.steps_max);
         table = table.max(w.table_bytes);
     }
     let sims = simulation_count();
     Ok(Work {
         simulations: sims,
         steps: sims.saturating_mul(steps),
+        steps_max: sims.saturating_mul(steps_max),
         memory_bytes: table.saturating_mul(super::budget::threads() as u64),
         output_bytes: 0,
         sets: 0,

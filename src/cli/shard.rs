@@ -398,6 +398,7 @@ pub fn work_share(
         gearopt::analysis::budget::Work {
             simulations: scale(work.simulations),
             steps: scale(work.steps),
+            steps_max: scale(work.steps_max),
             memory_bytes: work.memory_bytes,
             output_bytes: scale(work.output_bytes),
             sets: scale(work.sets),

@@ -101,6 +101,7 @@ pub fn run(a: Args) -> Result<()> {
     let work = Work {
         simulations: 1,
         steps: sim.steps,
+        steps_max: sim.steps_max,
         memory_bytes: sim.table_bytes,
         output_bytes: if a.csv.is_some() {
             rows.saturating_mul(CSV_ROW_BYTES)

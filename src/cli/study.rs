@@ -237,7 +237,7 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     let train = gearopt::model::build::train_from_design(&base)?;
     let sim = gearopt::model::build::settings_from(&base.numerics);
     let analysed = a.p.analysed();
-    let check = gearopt::design::check::check_work(&base, &train, &sim, threads())?;
+    let check = gearopt::design::recommend::set_work(&base, &train, &sim, threads())?;
     let mut work = gearopt::analysis::budget::Work::default();
     for s in &settings {
         work = work.then(enumerate_work(&s.enumerate, true)?.then(check.times(analysed)));

@@ -401,8 +401,9 @@ pub fn work_estimate(design: &Design, train: &GearTrain, settings: &SimSettings)
 
 /// Estimated work of [`check_design`] before it runs: [`work_estimate`]
 /// simulations at the mean planned steps of the starting objective's
-/// speeds (the automatic transient's linear estimate, the full window);
-/// memory the largest excitation table on each of `threads` threads. A
+/// speeds (the automatic transient's linear estimate and the window of a
+/// converged periodic response; `steps_max`: every transient to its cap
+/// and the full window); memory the largest excitation table on each of `threads` threads. A
 /// speed the planner refuses (e.g. an automatic step count above the
 /// maximum) is its error.
 pub fn check_work(
@@ -411,20 +412,60 @@ pub fn check_work(
     settings: &SimSettings,
     threads: usize,
 ) -> Result<crate::analysis::budget::Work> {
+    let (steps, steps_max, table) = mean_simulation(design, train, settings)?;
+    let sims = work_estimate(design, train, settings);
+    Ok(crate::analysis::budget::Work {
+        simulations: sims,
+        steps: sims.saturating_mul(steps),
+        steps_max: sims.saturating_mul(steps_max),
+        memory_bytes: table.saturating_mul(threads.max(1) as u64),
+        output_bytes: 0,
+        sets: 0,
+    })
+}
+
+/// Mean planned steps and mean most steps of one simulation over the
+/// starting objective's speeds, and the largest excitation table, bytes.
+fn mean_simulation(
+    design: &Design,
+    train: &GearTrain,
+    settings: &SimSettings,
+) -> Result<(u64, u64, u64)> {
     let o = start_objective(design, train, settings)?;
     let planner = crate::analysis::budget::Planner::new(train);
-    let (mut steps, mut table) = (0u64, 0u64);
+    let (mut steps, mut steps_max, mut table) = (0u64, 0u64, 0u64);
     for &w in &o.speeds {
         let s = planner.simulation(w, &o.settings)?;
         steps = steps.saturating_add(s.steps);
+        steps_max = steps_max.saturating_add(s.steps_max);
         table = table.max(s.table_bytes);
     }
-    let sims = work_estimate(design, train, settings);
-    let per_sim = steps / o.speeds.len().max(1) as u64;
+    let n = o.speeds.len().max(1) as u64;
+    Ok((steps / n, steps_max / n, table))
+}
+
+/// Estimated work of one [`band_loads`] of `design` on the starting
+/// objective's speed count (the coarse grid and the grid twice as dense,
+/// every branch), as [`check_work`] estimates a check.
+///
+/// # Errors
+/// As [`check_work`].
+pub fn band_loads_work(
+    design: &Design,
+    train: &GearTrain,
+    settings: &SimSettings,
+) -> Result<crate::analysis::budget::Work> {
+    let o = start_objective(design, train, settings)?;
+    let (steps, steps_max, table) = mean_simulation(design, train, settings)?;
+    let n = o.speeds.len() as u64;
+    let branches = (o.simulations() / o.speeds.len().max(1)) as u64;
+    let finer = if n >= 2 { 2 * n - 1 } else { n };
+    let sims = branches.saturating_mul(n + finer);
     Ok(crate::analysis::budget::Work {
         simulations: sims,
-        steps: sims.saturating_mul(per_sim),
-        memory_bytes: table.saturating_mul(threads.max(1) as u64),
+        steps: sims.saturating_mul(steps),
+        steps_max: sims.saturating_mul(steps_max),
+        memory_bytes: table.saturating_mul(2),
         output_bytes: 0,
         sets: 0,
     })

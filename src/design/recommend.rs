@@ -23,6 +23,7 @@ use super::sizing::{
     form_stress_factor, size_train, size_train_rated, zone_factor,
 };
 use crate::analysis::SimSettings;
+use crate::analysis::budget::Work;
 use crate::analysis::sweep::Progress;
 use crate::error::{Error, Result};
 use crate::input::{Design, DesignForm, LimitsSpec, PhysicalSpec};
@@ -158,6 +159,42 @@ pub const MAX_LOOP_SIZINGS: usize = 8;
 /// Largest number of full checks per candidate in the loop (the final
 /// geometry always gets one).
 pub const MAX_LOOP_CHECKS: usize = 3;
+
+/// Band evaluations ([`super::check::band_loads`]) the sizing loop is
+/// expected to run per set, for estimates: measured 26 over the 4 sets of
+/// `recommend --ratio 2.57 --pool 3 --references 1` on the built-in EV
+/// reducer (4 to 9 per set).
+pub const ESTIMATE_LOOP_BANDS: u64 = 6;
+
+/// Estimated work of analysing one set sized like `design` (`recommend`,
+/// `study`): one full check ([`super::check::check_work`]) and, with a
+/// `[rating]` section, the sizing loop's [`ESTIMATE_LOOP_BANDS`] band
+/// evaluations. `steps_max` is the loop at its bounds
+/// ([`MAX_LOOP_SIZINGS`] + 1 band evaluations, [`MAX_LOOP_CHECKS`] + 1 full
+/// checks) with every transient to its cap.
+///
+/// # Errors
+/// As [`super::check::check_work`].
+pub fn set_work(
+    design: &Design,
+    train: &GearTrain,
+    settings: &SimSettings,
+    threads: usize,
+) -> Result<Work> {
+    let check = super::check::check_work(design, train, settings, threads)?;
+    if design.rating.is_none() {
+        return Ok(check);
+    }
+    let band = super::check::band_loads_work(design, train, settings)?;
+    let expected = check.then(band.times(ESTIMATE_LOOP_BANDS));
+    Ok(Work {
+        steps_max: check
+            .steps_max
+            .saturating_mul(MAX_LOOP_CHECKS as u64 + 1)
+            .saturating_add(band.steps_max.saturating_mul(MAX_LOOP_SIZINGS as u64 + 1)),
+        ..expected
+    })
+}
 
 /// A tooth set dropped by sizing, with the reason.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
