@@ -6,8 +6,8 @@
 mod common;
 
 use common::paper_train;
-use gearopt::analysis::lanes::{Isa, group_sizes, simulate_lanes};
-use gearopt::analysis::sweep::{Sweep, SweepPoint, sweep, sweep_scalar};
+use gearopt::analysis::lanes::{Isa, OuterJob, free_threads, group_sizes, simulate_lanes};
+use gearopt::analysis::sweep::{Sweep, SweepPoint, sweep, sweep_pair, sweep_scalar};
 use gearopt::analysis::{Response, SimSettings, StepsPerPeriod, Transient, simulate};
 use gearopt::input::{BUILTIN_PAPER_DESIGN, parse_design};
 use gearopt::model::GearTrain;
@@ -347,6 +347,82 @@ fn continuation_sweeps_in_lanes_equal_the_scalar_sweeps() {
     );
     assert_eq!(format!("{a:?}"), format!("{b:?}"));
     assert!(a.is_err());
+}
+
+#[test]
+fn a_coarse_and_a_fine_line_in_lanes_equal_their_own_sweeps() {
+    // The sizing loop's band evaluation: one phasing on a speed grid and on
+    // the grid with every interval halved, through the primary resonance,
+    // walked together (shared speeds in lanes, the midpoints alone).
+    let t = paper_train(40, 20, 0.08);
+    let coarse: Vec<f64> = (0..6).map(|k| 0.6 + 0.04 * k as f64).collect();
+    let fine: Vec<f64> = (0..11)
+        .map(|k| {
+            if k % 2 == 0 {
+                coarse[k / 2]
+            } else {
+                0.5 * (coarse[k / 2] + coarse[k / 2 + 1])
+            }
+        })
+        .collect();
+    let y0 = [0.0; 6];
+    for s in [auto(20, 600, true), fixed(30, 10, 200)] {
+        for mode in [Sweep::Both, Sweep::Up, Sweep::Down, Sweep::Independent] {
+            let one = |w: &[f64]| sweep_scalar(&t, w, &[0.3], mode, &s, &y0, &|_| {});
+            let (c, f) = sweep_pair(&t, &coarse, &fine, 0.3, mode, &s, &y0, &|_| {});
+            assert_eq!(format!("{c:?}"), format!("{:?}", one(&coarse)), "{mode:?}");
+            assert_eq!(format!("{f:?}"), format!("{:?}", one(&fine)), "{mode:?}");
+        }
+    }
+    // Grids that do not interleave, a single speed, and invalid values
+    // give what the two sweeps give.
+    let s = fixed(10, 4, 100);
+    let other = [0.61, 0.7, 0.8];
+    for (a, b) in [
+        (&coarse[..], &other[..]),
+        (&coarse[..1], &coarse[..1]),
+        (&[0.6, f64::NAN][..], &[0.6, 0.7, 0.8][..]),
+    ] {
+        let one = |w: &[f64]| sweep_scalar(&t, w, &[0.3], Sweep::Both, &s, &y0, &|_| {});
+        let (c, f) = sweep_pair(&t, a, b, 0.3, Sweep::Both, &s, &y0, &|_| {});
+        assert_eq!(format!("{c:?}"), format!("{:?}", one(a)));
+        assert_eq!(format!("{f:?}"), format!("{:?}", one(b)));
+    }
+    // One line diverges at a shared speed: it stops there with the scalar
+    // error, the other runs on.
+    let unstable = paper_train(40, 20, -0.03);
+    let s = fixed(40, 10, 50);
+    let (c, f) = sweep_pair(
+        &unstable,
+        &[1.1, 1.2],
+        &[1.1, 1.15, 1.2],
+        0.2,
+        Sweep::Both,
+        &s,
+        &[1e6; 6],
+        &|_| {},
+    );
+    let one = |w: &[f64]| sweep_scalar(&unstable, w, &[0.2], Sweep::Both, &s, &[1e6; 6], &|_| {});
+    assert_eq!(format!("{c:?}"), format!("{:?}", one(&[1.1, 1.2])));
+    assert_eq!(format!("{f:?}"), format!("{:?}", one(&[1.1, 1.15, 1.2])));
+    assert!(c.is_err() && f.is_err());
+}
+
+#[test]
+fn outer_jobs_share_the_threads_and_leave_results_alone() {
+    let t = paper_train(40, 20, 0.08);
+    let omegas = [0.7, 0.8, 0.9];
+    let phis = [0.1, 0.2, 0.35];
+    let s = auto(20, 600, true);
+    let y0 = [0.0; 6];
+    let alone = sweep(&t, &omegas, &phis, Sweep::Both, &s, &y0, &|_| {}).unwrap();
+    let n = rayon::current_num_threads();
+    let marks: Vec<OuterJob> = (0..2 * n).map(|_| OuterJob::start()).collect();
+    // Twice as many jobs as threads in flight: one thread each.
+    assert_eq!(free_threads(), 1);
+    let shared = sweep(&t, &omegas, &phis, Sweep::Both, &s, &y0, &|_| {}).unwrap();
+    drop(marks);
+    assert_eq!(sweep_json(&alone), sweep_json(&shared));
 }
 
 #[test]

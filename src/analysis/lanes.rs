@@ -129,6 +129,42 @@ pub fn group_sizes(n: usize, isa: Isa, min_groups: usize) -> Vec<usize> {
     (0..g).map(|k| n / g + usize::from(k < n % g)).collect()
 }
 
+/// Jobs of an outer parallel loop in flight ([`OuterJob`]).
+static OUTER_JOBS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// One job of an outer parallel loop whose jobs each run their own sweeps
+/// on the same thread pool (the candidates of `recommend`). While several
+/// are in flight, the pool is busy with them, so a sweep inside one splits
+/// its simulations into fewer, fuller lane groups ([`free_threads`]): two
+/// phasings share a 4-lane kernel instead of taking two threads on the
+/// scalar path. Only the grouping changes, never a result (lanes are
+/// bit-identical to the scalar path). The mark ends when this is dropped.
+pub struct OuterJob(());
+
+impl OuterJob {
+    /// Mark one job as in flight.
+    pub fn start() -> OuterJob {
+        OUTER_JOBS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        OuterJob(())
+    }
+}
+
+impl Drop for OuterJob {
+    fn drop(&mut self) {
+        OUTER_JOBS.fetch_sub(1, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+/// Threads of the pool one sweep may spread its lane groups over: all of
+/// them, or their share among the [`OuterJob`]s in flight (at least 1).
+pub fn free_threads() -> usize {
+    let n = rayon::current_num_threads();
+    match OUTER_JOBS.load(std::sync::atomic::Ordering::Relaxed) {
+        0 | 1 => n,
+        jobs => (n / jobs).max(1),
+    }
+}
+
 /// Index of the first simulation of each group of `sizes`.
 pub fn group_starts(sizes: &[usize]) -> Vec<usize> {
     sizes

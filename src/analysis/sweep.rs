@@ -265,7 +265,7 @@ fn independent_lanes(
     progress: Progress,
 ) -> Result<Vec<SweepPoint>> {
     let isa = Isa::detect();
-    let threads = rayon::current_num_threads();
+    let threads = lanes::free_threads();
     let sizes = lanes::group_sizes(phis.len(), isa, threads.div_ceil(omegas.len()));
     // (speed index, first phasing index, phasing count)
     let groups: Vec<(usize, usize, usize)> = (0..omegas.len())
@@ -324,7 +324,7 @@ fn continuation_lanes(
     progress: Progress,
 ) -> Result<Vec<SweepPoint>> {
     let isa = Isa::detect();
-    let sizes = lanes::group_sizes(phis.len(), isa, rayon::current_num_threads());
+    let sizes = lanes::group_sizes(phis.len(), isa, lanes::free_threads());
     let starts = lanes::group_starts(&sizes);
     // The sweep's error is that of the first failing phasing in output
     // order (as in `sweep_scalar`): once a phasing has failed, the lines
@@ -381,6 +381,85 @@ fn continuation_lanes(
         out.extend(line?);
     }
     Ok(out)
+}
+
+/// The continuation sweeps of one phasing `phi2` on the speeds `coarse`
+/// and on `fine`, the same band with every interval halved
+/// (`fine[2 i] == coarse[i]`): `(sweep(coarse), sweep(fine))` with the
+/// arguments of [`sweep`], bit for bit, in one thread. The points of the
+/// two lines at a shared speed run side by side in a lane group (the same
+/// speed and phasing, each from its own previous state), the fine line's
+/// midpoints alone; a line that fails stops there, the other runs on.
+/// With speeds that do not interleave so, or independent points, it is
+/// the two sweeps one after the other.
+#[allow(clippy::too_many_arguments)]
+pub fn sweep_pair(
+    train: &GearTrain,
+    coarse: &[f64],
+    fine: &[f64],
+    phi2: f64,
+    mode: Sweep,
+    settings: &SimSettings,
+    y0: &[f64; 6],
+    progress: Progress,
+) -> (Result<Vec<SweepPoint>>, Result<Vec<SweepPoint>>) {
+    let interleaved = !coarse.is_empty()
+        && fine.len() == 2 * coarse.len() - 1
+        && coarse
+            .iter()
+            .enumerate()
+            .all(|(i, w)| w.to_bits() == fine[2 * i].to_bits());
+    let checked = check_values("omega1", fine)
+        .and_then(|_| check_values("omega1", coarse))
+        .and_then(|_| check_values("phi2", &[phi2]));
+    if !interleaved || mode == Sweep::Independent || checked.is_err() {
+        let one = |w: &[f64]| sweep(train, w, &[phi2], mode, settings, y0, progress);
+        return (one(coarse), one(fine));
+    }
+    let isa = Isa::detect();
+    // Per line: its points so far (or its error) and its last state.
+    let mut lines: [(Result<Vec<SweepPoint>>, [f64; 6]); 2] =
+        [(Ok(Vec::new()), *y0), (Ok(Vec::new()), *y0)];
+    for &d in mode.directions() {
+        let order = |v: &[f64]| -> Vec<f64> {
+            match d {
+                Direction::Down => v.iter().rev().copied().collect(),
+                _ => v.to_vec(),
+            }
+        };
+        let (c, f) = (order(coarse), order(fine));
+        for (j, &w) in f.iter().enumerate() {
+            // The lines still running at this speed: the fine one at every
+            // speed, the coarse one at the shared ones.
+            let active: Vec<usize> = [0, 1]
+                .into_iter()
+                .filter(|&k| lines[k].0.is_ok() && (k == 1 || j % 2 == 0))
+                .collect();
+            if active.is_empty() {
+                break;
+            }
+            debug_assert!(active.iter().all(|&k| k == 1 || c[j / 2] == w));
+            let ys: Vec<[f64; 6]> = active.iter().map(|&k| lines[k].1).collect();
+            // Only misuse fails the call itself: one or two phasings with a
+            // state each, on the instruction set this CPU reports.
+            let rs = lanes::simulate_group(train, w, &vec![phi2; active.len()], settings, &ys, isa)
+                .expect("a valid lane call");
+            for (&k, r) in active.iter().zip(rs) {
+                match r {
+                    Ok(r) => {
+                        lines[k].1 = r.final_state;
+                        if let Ok(v) = &mut lines[k].0 {
+                            v.push(SweepPoint::new(&r, d));
+                        }
+                    }
+                    Err(e) => lines[k].0 = Err(e),
+                }
+            }
+            progress(active.len() as u64);
+        }
+    }
+    let [(c, _), (f, _)] = lines;
+    (c, f)
 }
 
 /// Best and worst phasing at one speed, per measure.

@@ -854,12 +854,8 @@ pub fn band_loads(
     let adv = &design.advisor;
     let objective = BandObjective::uniform(band, speeds, adv.weights, adv.directions, *settings)?
         .with_steady_state(adv.steady_state, train);
-    let fine = objective.refined();
     let y0 = &design.initial_state;
-    let (coarse, dense) = rayon::join(
-        || objective.eval(train, phi2, y0, progress),
-        || fine.eval(train, phi2, y0, progress),
-    );
+    let (coarse, dense) = objective.eval_with_refined(train, phi2, y0, progress);
     let to_x = |w: f64| train.physical.as_ref().map_or(w, |p| p.rpm_from_omega1(w));
     Ok(loads_of(&coarse?, &dense?, &to_x))
 }

@@ -17,7 +17,8 @@
 //! until `J` and the reduction against the worst phasing stop moving.
 
 use crate::analysis::SimSettings;
-use crate::analysis::sweep::{Direction, Progress, Sweep, SweepPoint, sweep};
+use crate::analysis::lanes;
+use crate::analysis::sweep::{Direction, Progress, Sweep, SweepPoint, sweep, sweep_pair};
 use crate::design::steady::{self, Source, SteadyState};
 use crate::error::{Error, Result};
 use crate::model::GearTrain;
@@ -405,9 +406,16 @@ impl BandObjective {
             let sources = vec![Source::Integration; pts.len()];
             (pts, sources)
         };
+        Ok(self.evals_from(&reduced, &pts, &sources))
+    }
+
+    /// The evaluations at the phasings `reduced` (in `[0, 1)`) from their
+    /// sweep points `pts` (by phasing, then direction, then sweep order)
+    /// and how each was found.
+    fn evals_from(&self, reduced: &[f64], pts: &[SweepPoint], sources: &[Source]) -> Vec<BandEval> {
         let n = self.speeds.len();
         let per_phi = pts.len() / reduced.len().max(1);
-        Ok(reduced
+        reduced
             .iter()
             .zip(
                 pts.chunks(per_phi.max(1))
@@ -441,7 +449,48 @@ impl BandObjective {
                     value: total / count,
                 }
             })
-            .collect())
+            .collect()
+    }
+
+    /// `(self.eval(..), self.refined().eval(..))` at one phasing, bit for
+    /// bit: with the integration, the two continuation lines walk their
+    /// shared speeds side by side in lanes ([`sweep_pair`]) on one thread
+    /// when the pool is busy with other jobs ([`lanes::free_threads`]);
+    /// else the two evaluations run in parallel.
+    pub fn eval_with_refined(
+        &self,
+        train: &GearTrain,
+        phi2: f64,
+        y0: &[f64; 6],
+        progress: Progress,
+    ) -> (Result<BandEval>, Result<BandEval>) {
+        let fine = self.refined();
+        if self.steady_state == SteadyState::Shooting || lanes::free_threads() >= 2 {
+            return rayon::join(
+                || self.eval(train, phi2, y0, progress),
+                || fine.eval(train, phi2, y0, progress),
+            );
+        }
+        let phi = {
+            let p = phi2.rem_euclid(1.0);
+            if p >= 1.0 { 0.0 } else { p }
+        };
+        let (c, f) = sweep_pair(
+            train,
+            &self.speeds,
+            &fine.speeds,
+            phi,
+            self.directions.sweep(),
+            &self.settings,
+            y0,
+            progress,
+        );
+        let one = |o: &BandObjective, pts: Result<Vec<SweepPoint>>| -> Result<BandEval> {
+            let pts = pts?;
+            let sources = vec![Source::Integration; pts.len()];
+            Ok(o.evals_from(&[phi], &pts, &sources).remove(0))
+        };
+        (one(self, c), one(&fine, f))
     }
 
     /// `J(phi2)`.

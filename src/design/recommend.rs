@@ -803,6 +803,9 @@ impl<'a> Prepared<'a> {
         chosen
             .par_iter()
             .map(|(set, sizes, mass)| -> Result<Analysed> {
+                // The sets share the pool: their sweeps form fuller lane
+                // groups while several are in flight.
+                let _job = crate::analysis::lanes::OuterJob::start();
                 let full_check = |design: &Design, train: &GearTrain| {
                     if set.phasing_range >= base.advisor.threshold {
                         check_design(design, train, settings, progress)

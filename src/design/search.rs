@@ -17,6 +17,7 @@ use argmin::solver::brent::BrentOpt;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Search controls.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
@@ -77,57 +78,105 @@ pub struct PeriodicOptimum {
     pub evaluations: Vec<(f64, f64)>,
 }
 
-struct Scalar<'a> {
-    f: &'a (dyn Fn(f64) -> Result<f64> + Sync),
+/// The objective of one Brent run replayed from its start: the values its
+/// earlier requests got, in call order; the first call beyond them is its
+/// next request, noted in `ask` (and the run stopped there).
+struct Replay<'a> {
+    seen: &'a [(f64, f64)],
     sign: f64,
-    error: &'a Mutex<Option<Error>>,
-    log: &'a Mutex<Vec<(f64, f64)>>,
+    calls: &'a AtomicUsize,
+    ask: &'a Mutex<Option<f64>>,
 }
 
-impl CostFunction for Scalar<'_> {
+impl CostFunction for Replay<'_> {
     type Param = f64;
     type Output = f64;
     fn cost(&self, x: &f64) -> std::result::Result<f64, argmin::core::Error> {
-        match (self.f)(*x) {
-            Ok(v) => {
-                self.log.lock().expect("log lock").push((*x, v));
+        let k = self.calls.fetch_add(1, Ordering::Relaxed);
+        match self.seen.get(k) {
+            Some(&(seen_x, v)) => {
+                // Brent is deterministic: a replay asks what the run asked.
+                assert_eq!(seen_x.to_bits(), x.to_bits(), "Brent replay diverged");
                 Ok(self.sign * v)
             }
-            Err(e) => {
-                let msg = e.to_string();
-                self.error.lock().expect("error lock").get_or_insert(e);
-                Err(argmin::core::Error::msg(msg))
+            None => {
+                *self.ask.lock().expect("ask lock") = Some(*x);
+                Err(argmin::core::Error::msg("evaluation pending"))
             }
         }
     }
 }
 
-/// Brent on `sign * f` in `[a, b]`; every evaluation `(x, f(x))` goes to `log`.
-fn brent(
-    f: &(dyn Fn(f64) -> Result<f64> + Sync),
-    sign: f64,
-    a: f64,
-    b: f64,
+/// One Brent run on `sign * f` in `[a, b]`, replayed against the values
+/// `seen` of its earlier requests: `Some(x)` when it asks for `f(x)` next,
+/// `None` when it has finished.
+fn replay(
+    (sign, a, b): (f64, f64, f64),
     s: &SearchSettings,
     period: f64,
-    log: &Mutex<Vec<(f64, f64)>>,
-) -> Result<()> {
-    let error = Mutex::new(None);
-    let problem = Scalar {
-        f,
+    seen: &[(f64, f64)],
+) -> Result<Option<f64>> {
+    let calls = AtomicUsize::new(0);
+    let ask = Mutex::new(None);
+    let problem = Replay {
+        seen,
         sign,
-        error: &error,
-        log,
+        calls: &calls,
+        ask: &ask,
     };
     let solver = BrentOpt::new(a, b).set_tolerance(1e-8, s.xtol * period);
     let res = Executor::new(problem, solver)
         .configure(|st| st.max_iters(s.max_iters))
-        .run();
-    if let Some(e) = error.lock().expect("error lock").take() {
-        return Err(e);
+        .run()
+        .map(drop);
+    let asked = *ask.lock().expect("ask lock");
+    match (res, asked) {
+        (Err(_), Some(x)) => Ok(Some(x)),
+        (Ok(_), _) => Ok(None),
+        (Err(e), None) => Err(Error::invalid(
+            "phasing search",
+            e,
+            "a converging Brent search",
+        )),
     }
-    res.map(drop)
-        .map_err(|e| Error::invalid("phasing search", e, "a converging Brent search"))
+}
+
+/// Brent runs `runs` (`(sign, a, b)`: minimise `sign * f` in `[a, b]`) in
+/// lockstep: each round every unfinished run is replayed up to its next
+/// request, and the requests of the round are evaluated together by
+/// `batch` (one value per argument, in order), so a batch can run its
+/// arguments side by side (the phasings of one sweep in SIMD lanes). Each
+/// run sees the values `f` gives it, so it takes the path it takes alone.
+/// Returns every evaluation `(x, f(x))` of every run, run by run in call
+/// order.
+fn brent_lockstep(
+    batch: &(dyn Fn(&[f64]) -> Result<Vec<f64>> + Sync),
+    runs: &[(f64, f64, f64)],
+    s: &SearchSettings,
+    period: f64,
+) -> Result<Vec<(f64, f64)>> {
+    let mut seen: Vec<Vec<(f64, f64)>> = vec![Vec::new(); runs.len()];
+    let mut done = vec![false; runs.len()];
+    loop {
+        let mut asks: Vec<(usize, f64)> = Vec::new();
+        for (r, &run) in runs.iter().enumerate() {
+            if done[r] {
+                continue;
+            }
+            match replay(run, s, period, &seen[r])? {
+                Some(x) => asks.push((r, x)),
+                None => done[r] = true,
+            }
+        }
+        if asks.is_empty() {
+            return Ok(seen.into_iter().flatten().collect());
+        }
+        let xs: Vec<f64> = asks.iter().map(|a| a.1).collect();
+        let values = batch(&xs)?;
+        for (&(r, x), v) in asks.iter().zip(values) {
+            seen[r].push((x, v));
+        }
+    }
 }
 
 /// Minimise and maximise the `period`-periodic `f` over one period: a
@@ -156,9 +205,24 @@ pub fn periodic_grid(period: f64, n: usize) -> Vec<f64> {
 
 /// [`optimise_periodic`] with the grid values `values` at
 /// [`periodic_grid`]`(period, values.len())` already known. The Brent runs
-/// around the minima and the maximum run in parallel, each deterministic.
+/// around the minima and the maximum run in lockstep, the evaluations of
+/// each round in parallel; each run is deterministic.
 pub fn optimise_periodic_from(
     f: &(dyn Fn(f64) -> Result<f64> + Sync),
+    period: f64,
+    s: &SearchSettings,
+    values: &[f64],
+) -> Result<PeriodicOptimum> {
+    let batch = |xs: &[f64]| xs.par_iter().map(|&x| f(x)).collect::<Result<Vec<f64>>>();
+    optimise_periodic_batched(&batch, period, s, values)
+}
+
+/// [`optimise_periodic_from`] with the evaluations of each round of the
+/// Brent runs (one per unfinished run) made together by `batch`, which
+/// returns one value per argument, in order: results equal those of `f`
+/// evaluated one argument at a time.
+pub fn optimise_periodic_batched(
+    batch: &(dyn Fn(&[f64]) -> Result<Vec<f64>> + Sync),
     period: f64,
     s: &SearchSettings,
     values: &[f64],
@@ -168,7 +232,6 @@ pub fn optimise_periodic_from(
         return Err(Error::invalid("grid_points", n, "an integer >= 3"));
     }
     let xs = periodic_grid(period, n);
-    let log = Mutex::new(Vec::new());
     let cell = period / n as f64;
     // Local minima of the periodic grid, lowest first (ties by index).
     let mut minima: Vec<usize> = (0..n)
@@ -177,32 +240,27 @@ pub fn optimise_periodic_from(
     minima.sort_by(|&a, &b| values[a].total_cmp(&values[b]).then(a.cmp(&b)));
     let kmax = (0..n).fold(0, |a, k| if values[k] > values[a] { k } else { a });
     // refine = 0 is a coarse screen: the grid only.
-    let runs: Vec<(f64, usize)> = if s.refine > 0 {
+    let runs: Vec<(f64, f64, f64)> = if s.refine > 0 {
         minima
             .iter()
             .take(s.refine)
             .map(|&k| (1.0, k))
             .chain(std::iter::once((-1.0, kmax)))
+            .map(|(sign, k)| (sign, xs[k] - cell, xs[k] + cell))
             .collect()
     } else {
         Vec::new()
     };
-    // Every evaluation of the runs is logged; the extremes are read from
-    // the log with the grid below, so the runs' own results are not needed.
-    runs.par_iter()
-        .try_for_each(|&(sign, k)| brent(f, sign, xs[k] - cell, xs[k] + cell, s, period, &log))?;
+    // Every evaluation of the runs is kept; the extremes are read from
+    // them with the grid below, so the runs' own results are not needed.
+    let log = brent_lockstep(batch, &runs, s, period)?;
     let reduce = |x: f64| {
         let r = x.rem_euclid(period);
         if r >= period { 0.0 } else { r }
     };
     let mut evaluations: Vec<(f64, f64)> = xs.iter().copied().zip(values.iter().copied()).collect();
-    let mut extra: Vec<(f64, f64)> = log
-        .into_inner()
-        .expect("log lock")
-        .into_iter()
-        .map(|(x, v)| (reduce(x), v))
-        .collect();
-    // Parallel runs log in any order: sort for determinism.
+    let mut extra: Vec<(f64, f64)> = log.into_iter().map(|(x, v)| (reduce(x), v)).collect();
+    // Sorted, as the grid is, for the report.
     extra.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
     evaluations.extend(extra);
     // The extremes of every evaluation, grid first (ties keep the earlier):
@@ -291,13 +349,16 @@ pub fn search_phase(
     let range = train.phasing().phasing_range;
     let values: Vec<f64> = grid.iter().map(|e| e.value).collect();
     let record = Mutex::new(grid);
-    let f = |phi: f64| -> Result<f64> {
-        let e = objective.eval(train, phi.rem_euclid(range), y0, progress)?;
-        let v = e.value;
-        record.lock().expect("record lock").push(e);
-        Ok(v)
+    // One round of the Brent runs is one sweep of its phasings, which run
+    // side by side in lanes (results as one evaluation per phasing).
+    let batch = |phis: &[f64]| -> Result<Vec<f64>> {
+        let reduced: Vec<f64> = phis.iter().map(|p| p.rem_euclid(range)).collect();
+        let evals = objective.eval_many(train, &reduced, y0, progress)?;
+        let values = evals.iter().map(|e| e.value).collect();
+        record.lock().expect("record lock").extend(evals);
+        Ok(values)
     };
-    let opt = optimise_periodic_from(&f, range, s, &values)?;
+    let opt = optimise_periodic_batched(&batch, range, s, &values)?;
     let pct = |a: f64, b: f64| if a > 0.0 { (a - b) / a * 100.0 } else { 0.0 };
     let mut evals = record.into_inner().expect("record lock");
     evals.sort_by(|a, b| a.phi2.total_cmp(&b.phi2).then(a.value.total_cmp(&b.value)));
@@ -386,6 +447,74 @@ mod tests {
         );
         assert!((o.worst - truth_max.1).abs() < 1e-9);
         assert!((o.at_zero - f(0.0).unwrap()).abs() < 1e-15);
+    }
+
+    /// A cost function that logs every evaluation (one Brent run alone).
+    struct Logged<'a> {
+        f: &'a dyn Fn(f64) -> f64,
+        sign: f64,
+        log: &'a Mutex<Vec<(f64, f64)>>,
+    }
+
+    impl CostFunction for Logged<'_> {
+        type Param = f64;
+        type Output = f64;
+        fn cost(&self, x: &f64) -> std::result::Result<f64, argmin::core::Error> {
+            let v = (self.f)(*x);
+            self.log.lock().unwrap().push((*x, v));
+            Ok(self.sign * v)
+        }
+    }
+
+    #[test]
+    fn brent_runs_in_lockstep_take_the_paths_they_take_alone() {
+        let period = 0.2;
+        let f = |x: f64| {
+            let t = 2.0 * PI * x / period;
+            1.0 + 0.3 * t.cos() + 0.12 * (3.0 * t + 1.0).cos() + 0.05 * (5.0 * t + 0.3).sin()
+        };
+        let s = SearchSettings::default();
+        let runs = [
+            (1.0, 0.07, 0.12),
+            (1.0, -0.03, 0.02),
+            (-1.0, 0.15, 0.21),
+            (1.0, 0.0, 0.05),
+        ];
+        // Each run alone, with argmin driving it.
+        let mut alone = Vec::new();
+        for &(sign, a, b) in &runs {
+            let log = Mutex::new(Vec::new());
+            let problem = Logged {
+                f: &f,
+                sign,
+                log: &log,
+            };
+            let solver = BrentOpt::new(a, b).set_tolerance(1e-8, s.xtol * period);
+            Executor::new(problem, solver)
+                .configure(|st| st.max_iters(s.max_iters))
+                .run()
+                .unwrap();
+            alone.extend(log.into_inner().unwrap());
+        }
+        // In lockstep: the same evaluations, bit for bit and in the same
+        // order per run, at most one per unfinished run and round.
+        let rounds = Mutex::new(Vec::new());
+        let batch = |xs: &[f64]| -> Result<Vec<f64>> {
+            rounds.lock().unwrap().push(xs.len());
+            Ok(xs.iter().map(|&x| f(x)).collect())
+        };
+        let together = brent_lockstep(&batch, &runs, &s, period).unwrap();
+        let bits = |v: &[(f64, f64)]| -> Vec<(u64, u64)> {
+            v.iter().map(|(x, y)| (x.to_bits(), y.to_bits())).collect()
+        };
+        assert_eq!(bits(&together), bits(&alone));
+        let rounds = rounds.into_inner().unwrap();
+        assert!(rounds.iter().all(|&n| (1..=runs.len()).contains(&n)));
+        assert_eq!(rounds.iter().sum::<usize>(), alone.len());
+        assert!(rounds[0] == runs.len() && rounds.len() < alone.len());
+        // An error of the objective is the search's error.
+        let failing = |_: &[f64]| -> Result<Vec<f64>> { Err(Error::invalid("x", 1, "fine")) };
+        assert!(brent_lockstep(&failing, &runs, &s, period).is_err());
     }
 
     #[test]

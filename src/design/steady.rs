@@ -514,7 +514,7 @@ pub fn sweep_orbits(
     progress: Progress,
 ) -> Result<(Vec<SweepPoint>, Vec<Source>)> {
     let isa = Isa::detect();
-    let threads = rayon::current_num_threads();
+    let threads = lanes::free_threads();
     let n = phis.len();
     let mut lines: Vec<Result<Vec<(SweepPoint, Source)>>> =
         (0..n).map(|_| Ok(Vec::new())).collect();
