@@ -128,6 +128,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| simulate(&train, black_box(0.9), black_box(0.1), &s, &[0.0; 6], None).unwrap())
     });
     for isa in Isa::supported() {
+        g.throughput(Throughput::Elements(2 * STEPS));
+        g.bench_function(format!("{isa:?}/L2"), |b| {
+            b.iter(|| {
+                simulate_lanes::<2>(&train, black_box(0.9), &phis[..2], &s, &[[0.0; 6]; 2], isa)
+                    .unwrap()
+            })
+        });
         g.throughput(Throughput::Elements(4 * STEPS));
         g.bench_function(format!("{isa:?}/L4"), |b| {
             b.iter(|| {

@@ -68,6 +68,9 @@ fn check_lanes(train: &GearTrain, w: f64, phis: &[f64], s: &SimSettings, y0s: &[
         if phis.len() <= 4 {
             runs.push((4, simulate_lanes::<4>(train, w, phis, s, y0s, isa)));
         }
+        if phis.len() <= 2 {
+            runs.push((2, simulate_lanes::<2>(train, w, phis, s, y0s, isa)));
+        }
         for (l, got) in runs {
             let got: Vec<String> = got.unwrap().iter().map(fingerprint).collect();
             assert_eq!(got.len(), want.len());
@@ -109,12 +112,20 @@ fn every_instruction_set_this_cpu_has_is_exercised() {
 fn lanes_match_the_scalar_path_bit_for_bit() {
     let t = paper_train(40, 20, 0.08);
     let s = fixed(30, 12, 200);
-    // Odd counts leave lanes empty (1, 3, 5, 7 of 4 or 8); speeds from
+    // Odd counts leave lanes empty (1, 3, 5, 7 of 2, 4 or 8); speeds from
     // quasi-static through the primary resonance (tooth separation) to
     // above the second stage's mode.
     let phis: Vec<f64> = (0..8).map(|k| 0.06 * k as f64 + 0.013).collect();
     let mut separated = false;
-    for (w, n) in [(0.3, 8), (0.62, 3), (0.9, 5), (1.0, 1), (1.45, 7), (2.1, 4)] {
+    for (w, n) in [
+        (0.3, 8),
+        (0.62, 3),
+        (0.75, 2),
+        (0.9, 5),
+        (1.0, 1),
+        (1.45, 7),
+        (2.1, 4),
+    ] {
         let y0s = vec![[0.0; 6]; n];
         check_lanes(&t, w, &phis[..n], &s, &y0s);
         separated |= simulate(&t, w, phis[0], &s, &y0s[0], None)

@@ -179,7 +179,8 @@ pub fn group_starts(sizes: &[usize]) -> Vec<usize> {
 
 /// Simulate up to 8 phasings (cycles) of one speed Omega1: one phasing by
 /// the scalar [`simulate`] (a lane kernel with one real lane is slower),
-/// more with [`simulate_lanes`] at 4 lanes (up to 4 phasings) or 8. See
+/// two in 2 lanes, more with [`simulate_lanes`] at 4 lanes (up to 4
+/// phasings) or 8. See
 /// [`simulate_lanes`] for the arguments and the result.
 pub fn simulate_group(
     train: &GearTrain,
@@ -193,6 +194,8 @@ pub fn simulate_group(
         Ok(vec![simulate(
             train, omega1, phis[0], settings, &y0s[0], None,
         )])
+    } else if phis.len() == 2 {
+        simulate_lanes::<2>(train, omega1, phis, settings, y0s, isa)
     } else if phis.len() <= 4 {
         simulate_lanes::<4>(train, omega1, phis, settings, y0s, isa)
     } else {
@@ -260,7 +263,7 @@ pub fn simulate_group_of(
 ///
 /// # Errors
 /// Only misuse is an error of the call itself: `phis` empty or longer than
-/// `L`, `y0s` of another length, `L` not 4 or 8, or `isa` not supported by
+/// `L`, `y0s` of another length, `L` not 2, 4 or 8, or `isa` not supported by
 /// this CPU ([`Isa::is_supported`]).
 pub fn simulate_lanes<const L: usize>(
     train: &GearTrain,
@@ -283,8 +286,8 @@ pub fn simulate_lanes<const L: usize>(
 
 /// The misuse checks of [`simulate_lanes`] at `l` lanes.
 fn check_call(l: usize, phis: &[f64], y0s: &[[f64; 6]], isa: Isa) -> Result<()> {
-    if l != 4 && l != 8 {
-        return Err(Error::invalid("lanes", l, "4 or 8"));
+    if l != 2 && l != 4 && l != 8 {
+        return Err(Error::invalid("lanes", l, "2, 4 or 8"));
     }
     if phis.is_empty() || phis.len() > l {
         return Err(Error::invalid(
@@ -640,11 +643,13 @@ struct Ctx<'a> {
     isa: Isa,
 }
 
-/// Kernel width for `active` simulations: 1, 4 or 8.
+/// Kernel width for `active` simulations: 1, 2, 4 or 8 (two lanes in a
+/// 4-lane kernel would stream a padded table twice their size).
 fn width(active: usize) -> usize {
     match active {
         0 | 1 => 1,
-        2..=4 => 4,
+        2 => 2,
+        3 | 4 => 4,
         _ => 8,
     }
 }
@@ -658,7 +663,7 @@ fn width(active: usize) -> usize {
 /// sums are observed for every lane while any lane is in its window; a
 /// lane's sums are reset when its window starts, so what it observed before
 /// does not count. When simulations finish, the rest move to a narrower
-/// kernel (8 lanes, 4, then 1 when one is left), so a long transient does
+/// kernel (8 lanes, 4, 2, then 1 when one is left), so a long transient does
 /// not hold a wide group: the lanes share the table position and the step
 /// count, which moving keeps, and the operations per lane do not depend on
 /// the width, so the results do not either.
@@ -720,6 +725,7 @@ fn run_lanes<const L: usize>(
         jobs = match w {
             8 => run_group::<8>(&ctx, jobs, &mut j, &mut steps, &mut out),
             4 => run_group::<4>(&ctx, jobs, &mut j, &mut steps, &mut out),
+            2 => run_group::<2>(&ctx, jobs, &mut j, &mut steps, &mut out),
             _ => run_group::<1>(&ctx, jobs, &mut j, &mut steps, &mut out),
         };
         w = width(jobs.len());
