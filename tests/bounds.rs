@@ -332,7 +332,7 @@ fn dry_runs_print_the_estimate_and_compute_nothing() {
     let r = run(&["recommend", "--ratio", "2.57", "--dry-run"]);
     assert!(
         r.stdout
-            .contains("if every automatic transient runs to its cap"),
+            .contains("with every automatic transient run to its cap"),
         "{}",
         r.stdout
     );

@@ -616,20 +616,26 @@ fn folder_outputs_refuse_standard_output() {
 }
 
 /// `gearopt: check of NAME: N simulations, X RK4 steps in T s (estimated M
-/// simulations, Y steps)` -> (N, X, M, Y).
-fn check_summary(stderr: &str) -> (f64, f64, f64, f64) {
+/// simulations, Y steps, at most Z)` -> (N, X, M, Y, Z).
+fn check_summary(stderr: &str) -> (f64, f64, f64, f64, f64) {
     let line = stderr
         .lines()
         .find(|l| l.starts_with("gearopt: check of"))
         .unwrap_or_else(|| panic!("no summary in {stderr}"));
     let nums: Vec<f64> = line
-        .split(|c: char| c.is_whitespace() || c == '(' || c == ',')
+        .split(|c: char| c.is_whitespace() || c == '(' || c == ')' || c == ',')
         .filter_map(|w| w.parse::<f64>().ok())
         .collect();
-    // Name numbers first; the last five are N, X, T, M, Y.
+    // Name numbers first; the last six are N, X, T, M, Y, Z.
     let k = nums.len();
-    assert!(k >= 5, "{line}");
-    (nums[k - 5], nums[k - 4], nums[k - 2], nums[k - 1])
+    assert!(k >= 6, "{line}");
+    (
+        nums[k - 6],
+        nums[k - 5],
+        nums[k - 3],
+        nums[k - 2],
+        nums[k - 1],
+    )
 }
 
 /// Regression (issue 9 review): check's estimate was 2-3 times its real
@@ -639,8 +645,10 @@ fn check_summary(stderr: &str) -> (f64, f64, f64, f64) {
 fn the_check_estimate_is_within_a_factor_of_its_real_work() {
     let table2 = design("paper-table2.toml");
     let r = ok(&["check", table2.to_str().unwrap()]);
-    let (sims, steps, est_sims, est_steps) = check_summary(&r.stderr);
+    let (sims, steps, est_sims, est_steps, most) = check_summary(&r.stderr);
     assert!(sims > 100.0 && steps > 1e6, "{}", r.stderr);
+    // The most (every transient to its cap) bounds the real steps.
+    assert!(steps <= most && est_steps < most, "{}", r.stderr);
     for (what, est, real) in [("simulations", est_sims, sims), ("steps", est_steps, steps)] {
         let ratio = est / real;
         assert!(

@@ -396,10 +396,14 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
     // Enumeration (every record kept), then per analysed set about one
     // check of the base design and its sizing loop.
     let analysed = a.p.analysed();
-    let work = enumerate_work(&settings.enumerate, true)?.then(
-        gearopt::design::recommend::set_work(&base, &train, &sim_settings, threads())?
-            .times(analysed),
-    );
+    let work =
+        enumerate_work(&settings.enumerate, true)?.then(gearopt::design::recommend::analysis_work(
+            &base,
+            &train,
+            &sim_settings,
+            threads(),
+            analysed,
+        )?);
     if a.dry_run {
         return print_dry_run("recommend", &work, &a.budget, a.json);
     }
@@ -427,6 +431,7 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
         }
         pb.inc(n)
     };
+    let steps0 = gearopt::analysis::response::rk4_steps_taken();
     let prepared = Prepared::new(&base, &settings)?;
     // Work items: the first selection's sets (a second selection, needed
     // only when none of them passes its rating, runs where they are joined).
@@ -470,13 +475,17 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
     }
     if !quiet {
         errln!(
-            "gearopt: {} sets enumerated in {:.2} s, {} sized in {:.2} s, {} analysed in {:.1} s; wrote {}",
+            "gearopt: {} sets enumerated in {:.2} s, {} sized in {:.2} s, {} analysed in {:.1} s \
+             ({:.3e} RK4 steps; estimated {:.3e}, at most {:.3e}); wrote {}",
             rec.enumerated,
             rec.timing_s[0],
             rec.sized,
             rec.timing_s[1],
             rec.candidates.len(),
             rec.timing_s[2],
+            (gearopt::analysis::response::rk4_steps_taken() - steps0) as f64,
+            work.steps as f64,
+            work.steps_max as f64,
             a.out.display()
         );
     }

@@ -95,7 +95,7 @@ fn time_range(w: &Work, n: usize) -> String {
     let isa = Isa::detect();
     let most = if w.steps_max > w.steps {
         format!(
-            "; at most {:.3e} steps ({} on the scalar path) if every automatic transient runs to its cap",
+            "; at most {:.3e} steps ({} on the scalar path) with every automatic transient run to its cap and every loop to its bound",
             w.steps_max as f64,
             duration(w.seconds_max(n))
         )

@@ -62,13 +62,14 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     pb.finish_and_clear();
     if !quiet {
         errln!(
-            "gearopt: check of {}: {} simulations, {:.3e} RK4 steps in {:.1} s (estimated {} simulations, {:.3e} steps)",
+            "gearopt: check of {}: {} simulations, {:.3e} RK4 steps in {:.1} s (estimated {} simulations, {:.3e} steps, at most {:.3e})",
             r.design,
             sims.load(Ordering::Relaxed),
             (rk4_steps_taken() - steps0) as f64,
             start.elapsed().as_secs_f64(),
             work.simulations,
-            work.steps as f64
+            work.steps as f64,
+            work.steps_max as f64
         );
     }
     if a.json {

@@ -237,14 +237,15 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     let train = gearopt::model::build::train_from_design(&base)?;
     let sim = gearopt::model::build::settings_from(&base.numerics);
     let analysed = a.p.analysed();
-    let check = gearopt::design::recommend::set_work(&base, &train, &sim, threads())?;
+    let per_ratio =
+        gearopt::design::recommend::analysis_work(&base, &train, &sim, threads(), analysed)?;
     let mut work = gearopt::analysis::budget::Work::default();
     for s in &settings {
-        work = work.then(enumerate_work(&s.enumerate, true)?.then(check.times(analysed)));
+        work = work.then(enumerate_work(&s.enumerate, true)?.then(per_ratio));
     }
     // Work items: the ratios. Before the sizing their sets are unknown, so
     // every ratio is costed as its analysed sets of the base design.
-    let costs = vec![check.steps as f64 * analysed as f64; ratios.len()];
+    let costs = vec![per_ratio.steps as f64; ratios.len()];
     let (work, share) = super::shard::work_share(&a.shard, &costs, work)?;
     if a.dry_run {
         return print_dry_run("study", &work, &a.budget, a.json);

@@ -196,6 +196,28 @@ pub fn set_work(
     })
 }
 
+/// Estimated work of analysing `sets` sets sized like `design`: `sets`
+/// times [`set_work`]; with a `[rating]` section the most counts a second
+/// selection of as many sets (analysed when no set of the first passes its
+/// rating with the model's `K_v`).
+///
+/// # Errors
+/// As [`super::check::check_work`].
+pub fn analysis_work(
+    design: &Design,
+    train: &GearTrain,
+    settings: &SimSettings,
+    threads: usize,
+    sets: u64,
+) -> Result<Work> {
+    let w = set_work(design, train, settings, threads)?.times(sets);
+    let selections = if design.rating.is_some() { 2 } else { 1 };
+    Ok(Work {
+        steps_max: w.steps_max.saturating_mul(selections),
+        ..w
+    })
+}
+
 /// A tooth set dropped by sizing, with the reason.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Dropped {
