@@ -437,6 +437,37 @@ fn outer_jobs_share_the_threads_and_leave_results_alone() {
 }
 
 #[test]
+fn the_band_objective_with_its_refinement_is_the_two_evaluations() {
+    use gearopt::design::objective::{BandObjective, DEFAULT_WEIGHTS, Directions};
+    let t = paper_train(40, 20, 0.08);
+    let n = rayon::current_num_threads();
+    for directions in [Directions::Both, Directions::Down, Directions::Independent] {
+        let o = BandObjective::uniform(
+            [0.62, 0.82],
+            5,
+            DEFAULT_WEIGHTS,
+            directions,
+            auto(20, 600, true),
+        )
+        .unwrap();
+        let y0 = [0.0; 6];
+        let want = (
+            o.eval(&t, 0.27, &y0, &|_| {}),
+            o.refined().eval(&t, 0.27, &y0, &|_| {}),
+        );
+        // Alone (the two evaluations in parallel), and with the pool busy
+        // with other jobs (the two lines side by side in lanes).
+        let alone = o.eval_with_refined(&t, 0.27, &y0, &|_| {});
+        let marks: Vec<OuterJob> = (0..2 * n).map(|_| OuterJob::start()).collect();
+        let shared = o.eval_with_refined(&t, 0.27, &y0, &|_| {});
+        drop(marks);
+        for got in [alone, shared] {
+            assert_eq!(format!("{got:?}"), format!("{want:?}"), "{directions:?}");
+        }
+    }
+}
+
+#[test]
 fn group_sizes_cover_every_phasing() {
     for isa in Isa::supported() {
         for n in 0..40 {
