@@ -136,7 +136,7 @@ static OUTER_JOBS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsi
 /// on the same thread pool (the candidates of `recommend`). While several
 /// are in flight, the pool is busy with them, so a sweep inside one splits
 /// its simulations into fewer, fuller lane groups ([`free_threads`]): two
-/// phasings share a 4-lane kernel instead of taking two threads on the
+/// phasings share a 2-lane kernel instead of taking two threads on the
 /// scalar path. Only the grouping changes, never a result (lanes are
 /// bit-identical to the scalar path). The mark ends when this is dropped.
 pub struct OuterJob(());

@@ -474,18 +474,26 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
         write_file(&dir.join(&f.name), &f.text)?;
     }
     if !quiet {
+        // A merge computed (almost) nothing itself: no count to set
+        // against the whole run's estimate.
+        let steps = if super::shard::merge_argv().is_some() {
+            String::new()
+        } else {
+            format!(
+                " ({:.3e} RK4 steps; estimated {:.3e}, at most {:.3e})",
+                (gearopt::analysis::response::rk4_steps_taken() - steps0) as f64,
+                work.steps as f64,
+                work.steps_max as f64
+            )
+        };
         errln!(
-            "gearopt: {} sets enumerated in {:.2} s, {} sized in {:.2} s, {} analysed in {:.1} s \
-             ({:.3e} RK4 steps; estimated {:.3e}, at most {:.3e}); wrote {}",
+            "gearopt: {} sets enumerated in {:.2} s, {} sized in {:.2} s, {} analysed in {:.1} s{steps}; wrote {}",
             rec.enumerated,
             rec.timing_s[0],
             rec.sized,
             rec.timing_s[1],
             rec.candidates.len(),
             rec.timing_s[2],
-            (gearopt::analysis::response::rk4_steps_taken() - steps0) as f64,
-            work.steps as f64,
-            work.steps_max as f64,
             a.out.display()
         );
     }

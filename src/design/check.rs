@@ -412,7 +412,7 @@ pub fn check_work(
     settings: &SimSettings,
     threads: usize,
 ) -> Result<crate::analysis::budget::Work> {
-    let (steps, steps_max, table) = mean_simulation(design, train, settings)?;
+    let (_, steps, steps_max, table) = mean_simulation(design, train, settings)?;
     let sims = work_estimate(design, train, settings);
     Ok(crate::analysis::budget::Work {
         simulations: sims,
@@ -424,13 +424,13 @@ pub fn check_work(
     })
 }
 
-/// Mean planned steps and mean most steps of one simulation over the
-/// starting objective's speeds, and the largest excitation table, bytes.
+/// The starting objective, the mean planned steps and mean most steps of
+/// one simulation over its speeds, and the largest excitation table, bytes.
 fn mean_simulation(
     design: &Design,
     train: &GearTrain,
     settings: &SimSettings,
-) -> Result<(u64, u64, u64)> {
+) -> Result<(BandObjective, u64, u64, u64)> {
     let o = start_objective(design, train, settings)?;
     let planner = crate::analysis::budget::Planner::new(train);
     let (mut steps, mut steps_max, mut table) = (0u64, 0u64, 0u64);
@@ -441,7 +441,7 @@ fn mean_simulation(
         table = table.max(s.table_bytes);
     }
     let n = o.speeds.len().max(1) as u64;
-    Ok((steps / n, steps_max / n, table))
+    Ok((o, steps / n, steps_max / n, table))
 }
 
 /// Estimated work of one [`band_loads`] of `design` on the starting
@@ -455,8 +455,7 @@ pub fn band_loads_work(
     train: &GearTrain,
     settings: &SimSettings,
 ) -> Result<crate::analysis::budget::Work> {
-    let o = start_objective(design, train, settings)?;
-    let (steps, steps_max, table) = mean_simulation(design, train, settings)?;
+    let (o, steps, steps_max, table) = mean_simulation(design, train, settings)?;
     let n = o.speeds.len() as u64;
     let branches = (o.simulations() / o.speeds.len().max(1)) as u64;
     let finer = if n >= 2 { 2 * n - 1 } else { n };

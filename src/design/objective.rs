@@ -376,13 +376,7 @@ impl BandObjective {
         y0: &[f64; 6],
         progress: Progress,
     ) -> Result<Vec<BandEval>> {
-        let reduced: Vec<f64> = phis
-            .iter()
-            .map(|p| {
-                let phi = p.rem_euclid(1.0);
-                if phi >= 1.0 { 0.0 } else { phi }
-            })
-            .collect();
+        let reduced: Vec<f64> = phis.iter().map(|&p| reduced_phasing(p)).collect();
         let (pts, sources) = if self.steady_state == SteadyState::Shooting {
             steady::sweep_orbits(
                 train,
@@ -471,10 +465,7 @@ impl BandObjective {
                 || fine.eval(train, phi2, y0, progress),
             );
         }
-        let phi = {
-            let p = phi2.rem_euclid(1.0);
-            if p >= 1.0 { 0.0 } else { p }
-        };
+        let phi = reduced_phasing(phi2);
         let (c, f) = sweep_pair(
             train,
             &self.speeds,
@@ -497,6 +488,12 @@ impl BandObjective {
     pub fn value(&self, train: &GearTrain, phi2: f64, y0: &[f64; 6]) -> Result<f64> {
         Ok(self.eval(train, phi2, y0, &|_| {})?.value)
     }
+}
+
+/// `phi2` reduced into `[0, 1)` (a value that rounds up to 1 is 0).
+fn reduced_phasing(phi2: f64) -> f64 {
+    let p = phi2.rem_euclid(1.0);
+    if p >= 1.0 { 0.0 } else { p }
 }
 
 /// Controls of the speed-grid refinement (`[advisor]`).
