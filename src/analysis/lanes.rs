@@ -354,6 +354,30 @@ impl<const N: usize, const L: usize> LaneMoments<N, L> {
         }
     }
 
+    /// The scalar `Moments::push` of quantity `i`, lane by lane, for the `n`
+    /// values `x(t)` in step order (the moments kept in locals over the
+    /// block; the scalar operations per lane in its order).
+    #[inline(always)]
+    fn push_block(&mut self, i: usize, n: usize, x: impl Fn(usize) -> [f64; L]) {
+        let shift = self.shift[i];
+        let (mut sum, mut sum_sq) = (self.sum[i], self.sum_sq[i]);
+        let (mut lo, mut hi) = (self.lo[i], self.hi[i]);
+        for t in 0..n {
+            let x = x(t);
+            for l in 0..L {
+                let d = x[l] - shift[l];
+                sum[l] += d;
+                sum_sq[l] += d * d;
+                lo[l] = if x[l] < lo[l] { x[l] } else { lo[l] };
+                hi[l] = if x[l] > hi[l] { x[l] } else { hi[l] };
+            }
+        }
+        self.sum[i] = sum;
+        self.sum_sq[i] = sum_sq;
+        self.lo[i] = lo;
+        self.hi[i] = hi;
+    }
+
     fn set_lane(&mut self, l: usize, m: &super::response::Moments<N>) {
         for i in 0..N {
             self.shift[i][l] = m.shift[i];
@@ -430,7 +454,52 @@ impl<const L: usize> LaneSums<L> {
         self.forces.push(&w);
         self.dte.push(&k);
     }
+
+    /// [`Self::observe`] over a block of steps: `ys[t]` is the state after step `t`, which ended at
+    /// excitation row `table[rows[t]]`. Each quantity takes the block in
+    /// step order, so every lane's sums see the operations of
+    /// [`Self::observe`] in its order (the quantities are independent of one
+    /// another); the sums stay in registers over the block instead of going
+    /// through memory at every step.
+    #[inline(always)]
+    fn observe_block(&mut self, ys: &[[[f64; L]; 6]], rows: &[usize], table: &[[[f64; L]; 8]]) {
+        let n = ys.len();
+        debug_assert_eq!(rows.len(), n);
+        for i in 0..6 {
+            self.states.push_block(i, n, |t| ys[t][i]);
+        }
+        let b = self.obs.backlash;
+        for s in 0..2 {
+            let (mut sep, mut back) = (self.sep[s], self.back[s]);
+            for y in ys {
+                for l in 0..L {
+                    sep[l] += (y[s][l].abs() <= b[s]) as u64;
+                    back[l] += (y[s][l] < -b[s]) as u64;
+                }
+            }
+            self.sep[s] = sep;
+            self.back[s] = back;
+        }
+        let (dw, load, omega_sq) = (self.obs.dw, self.obs.load, self.obs.omega_sq);
+        for s in 0..2 {
+            // Observables::force and ::kinematic, inlined per lane.
+            self.forces.push_block(s, n, |t| {
+                let (y, ex) = (&ys[t], &table[rows[t]]);
+                core::array::from_fn(|l| {
+                    ex[6 + s][l] * crate::model::backlash(y[s][l], b[s]) + dw[s] * y[3 + s][l]
+                })
+            });
+            self.dte.push_block(s, n, |t| {
+                let (y, ex) = (&ys[t], &table[rows[t]]);
+                core::array::from_fn(|l| y[s][l] + (ex[2 + 3 * s][l] - load[s]) / omega_sq[s])
+            });
+        }
+    }
 }
+
+/// Steps of the window whose states a kernel keeps before the window
+/// statistics take them ([`LaneSums::observe_block`]).
+const OBSERVE_BLOCK: usize = 16;
 
 /// One RK4 step of `L` lanes: the scalar `response::step`, lane by lane.
 #[inline(always)]
@@ -480,9 +549,11 @@ struct LaneRunner<'a, const L: usize> {
     y: [[f64; L]; 6],
 }
 
-/// The kernel: advance `n` steps, observing each into `sums` when `OBSERVE`.
+/// The kernel: advance `n` steps, observing each into `sums` when `OBSERVE`
+/// (in blocks of [`OBSERVE_BLOCK`] steps when `BLOCKED`, else after every
+/// step; the same sums either way).
 #[inline(always)]
-fn advance<const L: usize, const OBSERVE: bool>(
+fn advance<const L: usize, const OBSERVE: bool, const BLOCKED: bool>(
     r: &mut LaneRunner<'_, L>,
     n: u64,
     sums: &mut LaneSums<L>,
@@ -490,29 +561,46 @@ fn advance<const L: usize, const OBSERVE: bool>(
     let len = r.table.len();
     let mut y = r.y;
     let mut j = r.j;
-    for _ in 0..n {
-        let mut j1 = j + 2;
+    let step = |y: &mut [[f64; L]; 6], j: &mut usize| {
+        let mut j1 = *j + 2;
         if j1 >= len {
             j1 -= len;
         }
-        lane_step(
-            &r.c,
-            r.h,
-            &mut y,
-            &r.table[j],
-            &r.table[j + 1],
-            &r.table[j1],
-        );
-        j = j1;
-        if OBSERVE {
-            sums.observe(&y, &r.table[j1]);
+        lane_step(&r.c, r.h, y, &r.table[*j], &r.table[*j + 1], &r.table[j1]);
+        *j = j1;
+    };
+    if OBSERVE && !BLOCKED {
+        for _ in 0..n {
+            step(&mut y, &mut j);
+            sums.observe(&y, &r.table[j]);
+        }
+    } else if OBSERVE {
+        // The window: blocks of steps, their states kept, then observed
+        // (the observation does not feed back into the steps).
+        let mut ys = [[[0.0; L]; 6]; OBSERVE_BLOCK];
+        let mut rows = [0usize; OBSERVE_BLOCK];
+        let mut left = n;
+        while left > 0 {
+            let m = left.min(OBSERVE_BLOCK as u64) as usize;
+            for t in 0..m {
+                step(&mut y, &mut j);
+                ys[t] = y;
+                rows[t] = j;
+            }
+            sums.observe_block(&ys[..m], &rows[..m], r.table);
+            left -= m as u64;
+        }
+    } else {
+        for _ in 0..n {
+            step(&mut y, &mut j);
         }
     }
     r.y = y;
     r.j = j;
 }
 
-/// [`advance`] compiled for AVX2.
+/// [`advance`] compiled for AVX2, the window observed in blocks (faster
+/// there: fewer spills and no sums through memory at every step).
 ///
 /// # Safety
 /// The CPU must support AVX2.
@@ -523,17 +611,18 @@ unsafe fn advance_avx2<const L: usize, const OBSERVE: bool>(
     n: u64,
     sums: &mut LaneSums<L>,
 ) {
-    advance::<L, OBSERVE>(r, n, sums)
+    advance::<L, OBSERVE, true>(r, n, sums)
 }
 
-/// [`advance`] for the target's baseline.
+/// [`advance`] for the target's baseline, the window observed after every
+/// step (in blocks it ran about 15 % slower at 2 lanes with SSE2, BENCHMARKS.md).
 #[inline(never)]
 fn advance_baseline<const L: usize, const OBSERVE: bool>(
     r: &mut LaneRunner<'_, L>,
     n: u64,
     sums: &mut LaneSums<L>,
 ) {
-    advance::<L, OBSERVE>(r, n, sums)
+    advance::<L, OBSERVE, false>(r, n, sums)
 }
 
 /// [`advance`] with the kernel of `isa`, which the caller has checked with

@@ -23,7 +23,7 @@ use core::arch::x86_64::{
     _mm512_storeu_epi64, _mm512_storeu_pd, _mm512_sub_pd,
 };
 
-use super::{LaneMoments, LaneRunner, LaneSums};
+use super::{LaneMoments, LaneRunner, LaneSums, OBSERVE_BLOCK};
 use crate::model::Coefficients;
 
 /// Row of 8 lanes from memory. `L` must be 8 (checked by the caller).
@@ -42,19 +42,6 @@ fn st<const L: usize>(row: &mut [f64; L], v: __m512d) {
     debug_assert_eq!(L, 8);
     // SAFETY: `row` holds `L` = 8 writable f64.
     unsafe { _mm512_storeu_pd(row.as_mut_ptr(), v) }
-}
-
-/// `(cond) as u64` added to a row of 8 counters, `cond` a compare mask.
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn count<const L: usize>(row: &mut [u64; L], cond: u8) {
-    debug_assert_eq!(L, 8);
-    // SAFETY: `row` holds `L` = 8 readable and writable u64.
-    unsafe {
-        let p = row.as_mut_ptr().cast::<i64>();
-        let v: __m512i = _mm512_loadu_epi64(p);
-        _mm512_storeu_epi64(p, _mm512_mask_add_epi64(v, cond, v, _mm512_set1_epi64(1)));
-    }
 }
 
 /// `model::backlash` per lane: `(if up > 0 { up } else { 0 }) + (if lo < 0
@@ -144,71 +131,99 @@ fn axpy(y: &[__m512d; 6], a: __m512d, k: &[__m512d; 6]) -> [__m512d; 6] {
     core::array::from_fn(|i| _mm512_add_pd(y[i], _mm512_mul_pd(a, k[i])))
 }
 
-/// `LaneMoments::push` for 8 lanes.
+/// `LaneMoments::push` of quantity `i` for the `n` values `x(t)`, `t` in
+/// order: the moments stay in registers over the block, and every lane
+/// sees the scalar path's operations on its values in the scalar order.
 #[inline]
 #[target_feature(enable = "avx512f")]
-fn push<const N: usize, const L: usize>(m: &mut LaneMoments<N, L>, y: &[__m512d; N]) {
-    for i in 0..N {
-        let x = y[i];
-        let d = _mm512_sub_pd(x, ld(&m.shift[i]));
-        let sum = _mm512_add_pd(ld(&m.sum[i]), d);
-        let sum_sq = _mm512_add_pd(ld(&m.sum_sq[i]), _mm512_mul_pd(d, d));
+fn push_block<const N: usize, const L: usize>(
+    m: &mut LaneMoments<N, L>,
+    i: usize,
+    n: usize,
+    x: impl Fn(usize) -> __m512d,
+) {
+    let shift = ld(&m.shift[i]);
+    let (mut sum, mut sum_sq) = (ld(&m.sum[i]), ld(&m.sum_sq[i]));
+    let (mut lo, mut hi) = (ld(&m.lo[i]), ld(&m.hi[i]));
+    for t in 0..n {
+        let x = x(t);
+        let d = _mm512_sub_pd(x, shift);
+        sum = _mm512_add_pd(sum, d);
+        sum_sq = _mm512_add_pd(sum_sq, _mm512_mul_pd(d, d));
         // `if x < lo { x } else { lo }` and `if x > hi { x } else { hi }`.
-        let lo = _mm512_min_pd(x, ld(&m.lo[i]));
-        let hi = _mm512_max_pd(x, ld(&m.hi[i]));
-        st(&mut m.sum[i], sum);
-        st(&mut m.sum_sq[i], sum_sq);
-        st(&mut m.lo[i], lo);
-        st(&mut m.hi[i], hi);
+        lo = _mm512_min_pd(x, lo);
+        hi = _mm512_max_pd(x, hi);
     }
+    st(&mut m.sum[i], sum);
+    st(&mut m.sum_sq[i], sum_sq);
+    st(&mut m.lo[i], lo);
+    st(&mut m.hi[i], hi);
 }
 
-/// `LaneSums::observe` for 8 lanes.
+/// `LaneSums::observe` for 8 lanes over a block of steps: `ys[t]` is the
+/// state after step `t`, which ended at excitation row `table[rows[t]]`.
+/// Each quantity takes the block in step order (its own pass, its moments
+/// in registers), so every lane's sums see the scalar path's operations in
+/// its order; the quantities are independent of one another.
 #[inline]
 #[target_feature(enable = "avx512f")]
-fn observe<const L: usize>(s: &mut LaneSums<L>, y: &[__m512d; 6], ex: &[[f64; L]; 8]) {
+fn observe_block<const L: usize>(
+    s: &mut LaneSums<L>,
+    ys: &[[__m512d; 6]],
+    rows: &[usize],
+    table: &[[[f64; L]; 8]],
+) {
     let (add, sub, mul, div) = (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd, _mm512_div_pd);
     let splat = |x: f64| _mm512_set1_pd(x);
-    push(&mut s.states, y);
+    let n = ys.len();
+    debug_assert_eq!(rows.len(), n);
+    for i in 0..6 {
+        push_block(&mut s.states, i, n, |t| ys[t][i]);
+    }
     let b = s.obs.backlash;
     for g in 0..2 {
         // `(|y| <= b) as u64` and `(y < -b) as u64`: ordered compares, false
         // for NaN like the scalar ones.
-        let near = _mm512_cmp_pd_mask::<_CMP_LE_OQ>(_mm512_abs_pd(y[g]), splat(b[g]));
-        count(&mut s.sep[g], near);
-        let behind = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(y[g], splat(-b[g]));
-        count(&mut s.back[g], behind);
+        let (bg, minus_bg) = (splat(b[g]), splat(-b[g]));
+        let one = _mm512_set1_epi64(1);
+        // SAFETY: the rows hold 8 readable and writable u64.
+        let (sep_p, back_p) = (
+            s.sep[g].as_mut_ptr().cast::<i64>(),
+            s.back[g].as_mut_ptr().cast::<i64>(),
+        );
+        let (mut sep, mut back): (__m512i, __m512i) =
+            unsafe { (_mm512_loadu_epi64(sep_p), _mm512_loadu_epi64(back_p)) };
+        for y in ys {
+            let near = _mm512_cmp_pd_mask::<_CMP_LE_OQ>(_mm512_abs_pd(y[g]), bg);
+            sep = _mm512_mask_add_epi64(sep, near, sep, one);
+            let behind = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(y[g], minus_bg);
+            back = _mm512_mask_add_epi64(back, behind, back, one);
+        }
+        // SAFETY: as above.
+        unsafe {
+            _mm512_storeu_epi64(sep_p, sep);
+            _mm512_storeu_epi64(back_p, back);
+        }
     }
-    // ex6 f(q1) + dw1 q1', ex7 f(q2) + dw2 q2'
-    let w = [
-        add(
-            mul(ld(&ex[6]), backlash(y[0], splat(b[0]))),
-            mul(splat(s.obs.dw[0]), y[3]),
-        ),
-        add(
-            mul(ld(&ex[7]), backlash(y[1], splat(b[1]))),
-            mul(splat(s.obs.dw[1]), y[4]),
-        ),
-    ];
-    // q1 + (ex2 - F1) / Omega1^2, q2 + (ex5 - F2) / Omega2^2
-    let k = [
-        add(
-            y[0],
-            div(
-                sub(ld(&ex[2]), splat(s.obs.load[0])),
-                splat(s.obs.omega_sq[0]),
-            ),
-        ),
-        add(
-            y[1],
-            div(
-                sub(ld(&ex[5]), splat(s.obs.load[1])),
-                splat(s.obs.omega_sq[1]),
-            ),
-        ),
-    ];
-    push(&mut s.forces, &w);
-    push(&mut s.dte, &k);
+    for g in 0..2 {
+        // ex6 f(q1) + dw1 q1', ex7 f(q2) + dw2 q2'
+        let (bg, dw) = (splat(b[g]), splat(s.obs.dw[g]));
+        push_block(&mut s.forces, g, n, |t| {
+            let y = &ys[t];
+            add(
+                mul(ld(&table[rows[t]][6 + g]), backlash(y[g], bg)),
+                mul(dw, y[3 + g]),
+            )
+        });
+        // q1 + (ex2 - F1) / Omega1^2, q2 + (ex5 - F2) / Omega2^2
+        let (load, omega_sq) = (splat(s.obs.load[g]), splat(s.obs.omega_sq[g]));
+        push_block(&mut s.dte, g, n, |t| {
+            add(
+                ys[t][g],
+                div(sub(ld(&table[rows[t]][2 + 3 * g]), load), omega_sq),
+            )
+        });
+    }
 }
 
 /// `lanes::advance` for 8 lanes: `n` RK4 steps (`response::step` per lane),
@@ -234,24 +249,42 @@ pub(super) unsafe fn advance<const L: usize, const OBSERVE: bool>(
     let len = r.table.len();
     let mut y: [__m512d; 6] = core::array::from_fn(|i| ld(&r.y[i]));
     let mut j = r.j;
-    for _ in 0..n {
-        let mut j1 = j + 2;
+    let step = |y: &mut [__m512d; 6], j: &mut usize| {
+        let mut j1 = *j + 2;
         if j1 >= len {
             j1 -= len;
         }
-        let (ex0, exh, ex1) = (&r.table[j], &r.table[j + 1], &r.table[j1]);
-        let k1 = derivative(&c, &y, ex0);
-        let k2 = derivative(&c, &axpy(&y, half_h, &k1), exh);
-        let k3 = derivative(&c, &axpy(&y, half_h, &k2), exh);
-        let k4 = derivative(&c, &axpy(&y, full_h, &k3), ex1);
+        let (ex0, exh, ex1) = (&r.table[*j], &r.table[*j + 1], &r.table[j1]);
+        let k1 = derivative(&c, y, ex0);
+        let k2 = derivative(&c, &axpy(y, half_h, &k1), exh);
+        let k3 = derivative(&c, &axpy(y, half_h, &k2), exh);
+        let k4 = derivative(&c, &axpy(y, full_h, &k3), ex1);
         for i in 0..6 {
             // `y += h6 * (k1 + 2 (k2 + k3) + k4)`.
             let s = add(add(k1[i], mul(two, add(k2[i], k3[i]))), k4[i]);
             y[i] = add(y[i], mul(h6, s));
         }
-        j = j1;
-        if OBSERVE {
-            observe(sums, &y, &r.table[j1]);
+        *j = j1;
+    };
+    if OBSERVE {
+        // The window: blocks of steps, their states kept, then observed
+        // (the observation does not feed back into the steps).
+        let mut ys = [[_mm512_setzero_pd(); 6]; OBSERVE_BLOCK];
+        let mut rows = [0usize; OBSERVE_BLOCK];
+        let mut left = n;
+        while left > 0 {
+            let m = left.min(OBSERVE_BLOCK as u64) as usize;
+            for t in 0..m {
+                step(&mut y, &mut j);
+                ys[t] = y;
+                rows[t] = j;
+            }
+            observe_block(sums, &ys[..m], &rows[..m], r.table);
+            left -= m as u64;
+        }
+    } else {
+        for _ in 0..n {
+            step(&mut y, &mut j);
         }
     }
     for i in 0..6 {
