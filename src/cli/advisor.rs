@@ -382,6 +382,8 @@ pub(crate) fn load_base(
 
 /// Run `gearopt recommend`.
 pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
+    // Evaluations asked for twice in the run are integrated once.
+    let _memo = gearopt::design::memo::MemoScope::start();
     // A shard writes only its part: `--out` may then name the folder.
     let sharding = a.shard.shard.is_some();
     let (dir, stem) = if sharding && a.out.extension().is_none_or(|e| e != "md") {

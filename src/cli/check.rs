@@ -32,6 +32,8 @@ pub struct Args {
 
 /// Run `gearopt check`.
 pub fn run(a: Args, quiet: bool) -> Result<()> {
+    // Evaluations asked for twice in the run are integrated once.
+    let _memo = gearopt::design::memo::MemoScope::start();
     let design = design_or_builtin(a.design.as_deref(), &a.set)?;
     let train = train_from_design(&design)?;
     let settings = a.numerics.apply(settings_from(&design.numerics));

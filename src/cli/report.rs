@@ -82,6 +82,8 @@ pub fn split_md(out: &Path) -> Result<(PathBuf, String)> {
 
 /// Run `gearopt report`.
 pub fn run(a: Args, quiet: bool) -> Result<()> {
+    // Evaluations asked for twice in the run are integrated once.
+    let _memo = gearopt::design::memo::MemoScope::start();
     let (dir, stem) = split_md(&a.out)?;
     let design = design_or_builtin(a.design.as_deref(), &a.set)?;
     let train = train_from_design(&design)?;

@@ -228,6 +228,8 @@ fn row(ratio: &str, rec: &Recommendation, files: Vec<(String, String)>) -> Ratio
 
 /// Run `gearopt study`.
 pub fn run(a: Args, quiet: bool) -> Result<()> {
+    // Evaluations asked for twice in the run are integrated once.
+    let _memo = gearopt::design::memo::MemoScope::start();
     let base = a.p.base()?;
     let ratios = ratio_list(&a.ratios)?;
     let settings: Vec<RecommendSettings> = ratios

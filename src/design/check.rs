@@ -418,7 +418,10 @@ pub fn check_work(
         simulations: sims,
         steps: sims.saturating_mul(steps),
         steps_max: sims.saturating_mul(steps_max),
-        memory_bytes: table.saturating_mul(threads.max(1) as u64),
+        // The remembered evaluations ([`super::memo`]) at their bound.
+        memory_bytes: table
+            .saturating_mul(threads.max(1) as u64)
+            .saturating_add(super::memo::MEMO_MAX_BYTES),
         output_bytes: 0,
         sets: 0,
     })

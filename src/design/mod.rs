@@ -3,6 +3,7 @@
 
 pub mod check;
 pub mod enumerate;
+pub mod memo;
 pub mod objective;
 pub mod rate;
 pub mod recommend;

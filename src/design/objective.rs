@@ -19,6 +19,7 @@
 use crate::analysis::SimSettings;
 use crate::analysis::lanes;
 use crate::analysis::sweep::{Direction, Progress, Sweep, SweepPoint, sweep, sweep_pair};
+use crate::design::memo;
 use crate::design::steady::{self, Source, SteadyState};
 use crate::error::{Error, Result};
 use crate::model::GearTrain;
@@ -377,11 +378,25 @@ impl BandObjective {
         progress: Progress,
     ) -> Result<Vec<BandEval>> {
         let reduced: Vec<f64> = phis.iter().map(|&p| reduced_phasing(p)).collect();
+        memo::remembered(self, train, y0, &reduced, progress, |missing| {
+            self.eval_reduced(train, missing, y0, progress)
+        })
+    }
+
+    /// [`BandObjective::eval_many`] at phasings already reduced into
+    /// `[0, 1)`, integrated (nothing remembered).
+    fn eval_reduced(
+        &self,
+        train: &GearTrain,
+        reduced: &[f64],
+        y0: &[f64; 6],
+        progress: Progress,
+    ) -> Result<Vec<BandEval>> {
         let (pts, sources) = if self.steady_state == SteadyState::Shooting {
             steady::sweep_orbits(
                 train,
                 &self.speeds,
-                &reduced,
+                reduced,
                 self.directions.sweep(),
                 &self.settings,
                 y0,
@@ -391,7 +406,7 @@ impl BandObjective {
             let pts = sweep(
                 train,
                 &self.speeds,
-                &reduced,
+                reduced,
                 self.directions.sweep(),
                 &self.settings,
                 y0,
@@ -400,7 +415,7 @@ impl BandObjective {
             let sources = vec![Source::Integration; pts.len()];
             (pts, sources)
         };
-        Ok(self.evals_from(&reduced, &pts, &sources))
+        Ok(self.evals_from(reduced, &pts, &sources))
     }
 
     /// The evaluations at the phasings `reduced` (in `[0, 1)`) from their
@@ -459,13 +474,16 @@ impl BandObjective {
         progress: Progress,
     ) -> (Result<BandEval>, Result<BandEval>) {
         let fine = self.refined();
-        if self.steady_state == SteadyState::Shooting || lanes::free_threads() >= 2 {
+        let phi = reduced_phasing(phi2);
+        // A remembered evaluation of either: each by itself (the other
+        // integrates alone), as in parallel.
+        let remembered = memo::holds(self, train, y0, phi) || memo::holds(&fine, train, y0, phi);
+        if self.steady_state == SteadyState::Shooting || lanes::free_threads() >= 2 || remembered {
             return rayon::join(
                 || self.eval(train, phi2, y0, progress),
                 || fine.eval(train, phi2, y0, progress),
             );
         }
-        let phi = reduced_phasing(phi2);
         let (c, f) = sweep_pair(
             train,
             &self.speeds,
@@ -479,7 +497,9 @@ impl BandObjective {
         let one = |o: &BandObjective, pts: Result<Vec<SweepPoint>>| -> Result<BandEval> {
             let pts = pts?;
             let sources = vec![Source::Integration; pts.len()];
-            Ok(o.evals_from(&[phi], &pts, &sources).remove(0))
+            let e = o.evals_from(&[phi], &pts, &sources).remove(0);
+            memo::remember(o, train, y0, phi, &e);
+            Ok(e)
         };
         (one(self, c), one(&fine, f))
     }
