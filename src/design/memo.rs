@@ -16,38 +16,109 @@
 //! Remembering is on only while a [`MemoScope`] lives (the `check`,
 //! `report`, `recommend` and `study` commands hold one for their run), so
 //! a library caller's memory does not grow behind its back; the last scope
-//! to end forgets everything. The store is bounded by
-//! [`MEMO_MAX_POINTS`]; past it, new evaluations are not remembered.
+//! to end forgets everything. The store is bounded by [`MEMO_MAX_BYTES`];
+//! past it, new evaluations are not remembered.
 
 use std::collections::HashMap;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
-use super::objective::{BandEval, BandObjective};
+use super::objective::{BandEval, BandObjective, BranchPoint};
 use crate::analysis::sweep::Progress;
 use crate::error::Result;
 use crate::model::GearTrain;
 
-/// Most branch points (one speed of one branch) the store holds.
-pub const MEMO_MAX_POINTS: usize = 200_000;
-
-/// Bytes the store holds at most (its branch points; the keys and maps add
-/// a few per cent), part of the memory estimate of every command that
-/// holds a [`MemoScope`]: about 34 MB.
-pub const MEMO_MAX_BYTES: u64 =
-    (MEMO_MAX_POINTS * std::mem::size_of::<super::objective::BranchPoint>()) as u64;
+/// Bytes the store holds at most: its evaluations (their branch points)
+/// and, per (train, objective, start state), the key and the copies that
+/// a hit is compared with (counted as twice the key's length). Part of the
+/// memory estimate of every command that holds a [`MemoScope`].
+pub const MEMO_MAX_BYTES: u64 = 64_000_000;
 
 /// Live scopes.
 static SCOPES: AtomicUsize = AtomicUsize::new(0);
 /// Evaluations answered from the store since the process started.
 static HITS: AtomicU64 = AtomicU64::new(0);
 
-/// The store: per (train, objective, start state), the evaluations by the
-/// bits of their reduced phasing.
+/// The evaluations of one (train, objective, start state), by the bits of
+/// their reduced phasing, with the inputs themselves: a hit needs equal
+/// values (`==`), not only an equal key, so nothing the key might leave out
+/// can make two inputs share an answer.
+struct Line {
+    train: GearTrain,
+    objective: BandObjective,
+    y0: [u64; 6],
+    evals: HashMap<u64, BandEval>,
+}
+
+/// The store: lines by the JSON of their inputs.
 #[derive(Default)]
 struct Store {
-    lines: HashMap<String, HashMap<u64, BandEval>>,
-    points: usize,
+    lines: HashMap<String, Vec<Line>>,
+    bytes: u64,
+}
+
+/// What an evaluation depends on besides its phasing, with its JSON (floats
+/// written to round-trip exactly) as the store's key.
+struct Key<'a> {
+    json: String,
+    train: &'a GearTrain,
+    objective: &'a BandObjective,
+    y0: [u64; 6],
+}
+
+impl<'a> Key<'a> {
+    fn new(objective: &'a BandObjective, train: &'a GearTrain, y0: &[f64; 6]) -> Self {
+        let y0 = y0.map(f64::to_bits);
+        let json = serde_json::to_string(&(train, objective, y0))
+            .expect("trains and objectives serialise");
+        Key {
+            json,
+            train,
+            objective,
+            y0,
+        }
+    }
+
+    fn is(&self, l: &Line) -> bool {
+        l.y0 == self.y0 && l.objective == *self.objective && l.train == *self.train
+    }
+}
+
+impl Store {
+    fn line(&self, k: &Key) -> Option<&Line> {
+        self.lines.get(&k.json)?.iter().find(|l| k.is(l))
+    }
+
+    /// Keep `e` at `phi` when it fits in [`MEMO_MAX_BYTES`].
+    fn insert(&mut self, k: &Key, phi: f64, e: &BandEval) {
+        let eval_bytes = (points(e) * std::mem::size_of::<BranchPoint>()
+            + std::mem::size_of::<BandEval>()) as u64;
+        let lines = self.lines.entry(k.json.clone()).or_default();
+        let at = lines.iter().position(|l| k.is(l));
+        let line_bytes = if at.is_some() {
+            0
+        } else {
+            2 * k.json.len() as u64
+        };
+        if self.bytes + eval_bytes + line_bytes > MEMO_MAX_BYTES {
+            return;
+        }
+        let line = match at {
+            Some(i) => &mut lines[i],
+            None => {
+                lines.push(Line {
+                    train: k.train.clone(),
+                    objective: k.objective.clone(),
+                    y0: k.y0,
+                    evals: HashMap::new(),
+                });
+                lines.last_mut().expect("just pushed")
+            }
+        };
+        if line.evals.insert(phi.to_bits(), e.clone()).is_none() {
+            self.bytes += eval_bytes + line_bytes;
+        }
+    }
 }
 
 static STORE: Mutex<Option<Store>> = Mutex::new(None);
@@ -89,14 +160,6 @@ pub fn memo_active() -> bool {
     SCOPES.load(Ordering::SeqCst) > 0
 }
 
-/// The store's key of the inputs an evaluation depends on besides its
-/// phasing: JSON of the train, the objective and the start state (floats
-/// written to round-trip exactly).
-fn line_key(objective: &BandObjective, train: &GearTrain, y0: &[f64; 6]) -> String {
-    let bits: Vec<u64> = y0.iter().map(|v| v.to_bits()).collect();
-    serde_json::to_string(&(train, objective, bits)).expect("trains and objectives serialise")
-}
-
 fn points(e: &BandEval) -> usize {
     e.branches.iter().map(|(_, b)| b.len()).sum()
 }
@@ -120,13 +183,13 @@ pub(crate) fn remembered(
     if !memo_active() {
         return compute(reduced);
     }
-    let key = line_key(objective, train, y0);
+    let key = Key::new(objective, train, y0);
     let mut out: Vec<Option<BandEval>> = {
         let store = lock();
-        let line = store.as_ref().and_then(|s| s.lines.get(&key));
+        let line = store.as_ref().and_then(|s| s.line(&key));
         reduced
             .iter()
-            .map(|p| line.and_then(|l| l.get(&p.to_bits())).cloned())
+            .map(|p| line.and_then(|l| l.evals.get(&p.to_bits())).cloned())
             .collect()
     };
     let missing: Vec<f64> = reduced
@@ -161,12 +224,12 @@ pub(crate) fn holds(objective: &BandObjective, train: &GearTrain, y0: &[f64; 6],
     if !memo_active() {
         return false;
     }
-    let key = line_key(objective, train, y0);
+    let key = Key::new(objective, train, y0);
     let store = lock();
     store
         .as_ref()
-        .and_then(|s| s.lines.get(&key))
-        .is_some_and(|l| l.contains_key(&phi.to_bits()))
+        .and_then(|s| s.line(&key))
+        .is_some_and(|l| l.evals.contains_key(&phi.to_bits()))
 }
 
 /// Remember `e`, the evaluation of `objective` at the reduced phasing
@@ -179,23 +242,14 @@ pub(crate) fn remember(
     e: &BandEval,
 ) {
     if memo_active() {
-        insert(&line_key(objective, train, y0), phi, e);
+        insert(&Key::new(objective, train, y0), phi, e);
     }
 }
 
-fn insert(key: &str, phi: f64, e: &BandEval) {
+fn insert(key: &Key, phi: f64, e: &BandEval) {
     let mut store = lock();
     // The last scope may have ended since the caller looked.
-    if !memo_active() {
-        return;
-    }
-    let s = store.get_or_insert_with(Store::default);
-    let n = points(e);
-    if s.points + n > MEMO_MAX_POINTS {
-        return;
-    }
-    let line = s.lines.entry(key.to_string()).or_default();
-    if line.insert(phi.to_bits(), e.clone()).is_none() {
-        s.points += n;
+    if memo_active() {
+        store.get_or_insert_with(Store::default).insert(key, phi, e);
     }
 }
