@@ -7,8 +7,9 @@
 //! throughput figure is simulation-steps per second.
 //!
 //! The same run also times the plain C baseline `benches/c/rk4_baseline.c`
-//! (the bare scalar RK4 loop over the same table, built with the system C
-//! compiler at -O2 without FP contraction) and checks that its final state
+//! (the bare scalar RK4 loop over the same table and the same fused
+//! multiply-adds, built with the system C compiler at -O2 without other FP
+//! contraction, `-mfma` where the CPU has FMA) and checks that its final state
 //! equals the Rust scalar path's bit for bit, so both do the same work.
 //! Without a C compiler (`$CC`, else `cc`) that part is skipped with a note.
 
@@ -35,10 +36,16 @@ fn c_baseline(train: &GearTrain, s: &SimSettings) {
     std::fs::create_dir_all(&dir).unwrap();
     let exe = dir.join("rk4_baseline");
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let mut args = vec!["-O2", "-ffp-contract=off"];
+    if gearopt::model::fma_in_hardware() {
+        args.push("-mfma");
+    }
     let built = std::process::Command::new(&cc)
-        .args(["-O2", "-ffp-contract=off", "-o"])
+        .args(&args)
+        .arg("-o")
         .arg(&exe)
         .arg(root.join("benches/c/rk4_baseline.c"))
+        .arg("-lm")
         .status();
     if !matches!(built, Ok(st) if st.success()) {
         eprintln!("C baseline skipped: `{cc}` could not build benches/c/rk4_baseline.c");

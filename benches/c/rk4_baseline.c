@@ -3,8 +3,10 @@
  * tabulated excitation (one row of 8 doubles per half step over one system
  * period), the same right-hand side (paper eq. 10 with the branch-free
  * backlash of eq. 9) and the same RK4 stage expressions in the same order,
- * so with floating-point contraction off (-ffp-contract=off) it computes
- * the Rust scalar path's states bit for bit. No observation, no divergence
+ * with the same fused multiply-adds (C99 fma(), one rounding each) and no
+ * other contraction (-ffp-contract=off), so it computes the Rust scalar
+ * path's states bit for bit. With -mfma the compiler emits the hardware
+ * instruction for each fma(); without, each is a call to the C library. No observation, no divergence
  * check: the bare loop, as a lower bound for what a scalar loop costs.
  *
  * Input (written by benches/lanes.rs, little-endian):
@@ -14,9 +16,10 @@
  * Output (stdout): "ns_per_step <best of the repetitions>" and
  * "final <the 6 final states as hex bit patterns>".
  *
- * Build: cc -O2 -ffp-contract=off -o rk4_baseline rk4_baseline.c
+ * Build: cc -O2 -ffp-contract=off [-mfma] -o rk4_baseline rk4_baseline.c -lm
  * Run:   ./rk4_baseline TABLE_FILE [REPETITIONS]
  */
+#include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -37,33 +40,34 @@ static inline double backlash(double q, double b) {
 static inline void derivative(const coeffs *c, const double *y, const double *ex, double *d) {
     double f1 = backlash(y[0], c->b[0]);
     double f2 = backlash(y[1], c->b[1]);
-    double shaft1 = c->c13 * y[5] + c->k13 * y[2];
-    double shaft2 = c->c23 * y[5] + c->k23 * y[2];
+    double shaft1 = fma(c->c13, y[5], c->k13 * y[2]);
+    double shaft2 = fma(c->c23, y[5], c->k23 * y[2]);
     d[0] = y[3];
     d[1] = y[4];
     d[2] = y[5];
-    d[3] = ex[2] + shaft1 - c->c11 * y[3] - ex[0] * f1;
-    d[4] = ex[5] + shaft2 - c->c22 * y[4] - ex[3] * f2;
-    d[5] = c->c31 * y[3] + ex[1] * f1 + c->c32 * y[4] + ex[4] * f2 - c->c33 * y[5] - c->k33 * y[2];
+    d[3] = fma(-ex[0], f1, fma(-c->c11, y[3], ex[2] + shaft1));
+    d[4] = fma(-ex[3], f2, fma(-c->c22, y[4], ex[5] + shaft2));
+    d[5] = fma(-c->k33, y[2],
+               fma(-c->c33, y[5], fma(ex[4], f2, fma(c->c32, y[4], fma(ex[1], f1, c->c31 * y[3])))));
 }
 
 static void run(const coeffs *c, double h, const double *table, uint64_t rows, uint64_t steps,
                 double *y) {
     double k1[6], k2[6], k3[6], k4[6], t[6];
-    double h6 = h / 6.0;
+    double half_h = 0.5 * h, h6 = h / 6.0;
     uint64_t j = 0;
     for (uint64_t n = 0; n < steps; n++) {
         uint64_t j1 = j + 2;
         if (j1 >= rows) j1 -= rows;
         const double *ex0 = table + 8 * j, *exh = table + 8 * (j + 1), *ex1 = table + 8 * j1;
         derivative(c, y, ex0, k1);
-        for (int i = 0; i < 6; i++) t[i] = y[i] + 0.5 * h * k1[i];
+        for (int i = 0; i < 6; i++) t[i] = fma(half_h, k1[i], y[i]);
         derivative(c, t, exh, k2);
-        for (int i = 0; i < 6; i++) t[i] = y[i] + 0.5 * h * k2[i];
+        for (int i = 0; i < 6; i++) t[i] = fma(half_h, k2[i], y[i]);
         derivative(c, t, exh, k3);
-        for (int i = 0; i < 6; i++) t[i] = y[i] + h * k3[i];
+        for (int i = 0; i < 6; i++) t[i] = fma(h, k3[i], y[i]);
         derivative(c, t, ex1, k4);
-        for (int i = 0; i < 6; i++) y[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        for (int i = 0; i < 6; i++) y[i] = fma(h6, fma(2.0, k2[i] + k3[i], k1[i]) + k4[i], y[i]);
         j = j1;
     }
 }

@@ -11,7 +11,8 @@
 //!
 //! **Exact.** Each lane performs exactly the floating-point operations of
 //! the scalar path in the same order (the loops over lanes hold the scalar
-//! expressions; Rust neither reassociates nor contracts to FMA), the
+//! expressions; Rust never reassociates, and the fused multiply-adds are
+//! the model's own `mul_add`s, see [`crate::model::derivative`]), the
 //! backlash is the same compare-select per lane, and the transient report,
 //! window statistics, Poincare points, period labels and divergence errors
 //! are produced by the same functions as [`super::response::simulate`]. Lane
@@ -24,9 +25,11 @@
 //! loops into masked gathers and scatters, four times slower than AVX2), and
 //! AVX-512F machines run 4-lane and 1-lane groups in the AVX2 kernel.
 //! [`Isa::detect`] picks the widest instruction set the CPU has at run time;
-//! other architectures get the baseline only. FMA is never enabled
-//! explicitly; AVX-512F implies it in LLVM, but without contraction flags no
-//! `a * b + c` is fused.
+//! other architectures get the baseline only. The AVX2 and AVX-512 kernels
+//! are compiled with FMA (required by `Isa::is_supported`), the baseline one
+//! twice, with FMA for CPUs that have it and without (each `mul_add` then
+//! the C library's correctly rounded `fma`: the same bits, slowly). Only
+//! the model's `mul_add`s are fused: LLVM contracts no `a * b + c` itself.
 //!
 //! **Every setting.** Each lane follows the scalar run's schedule on its
 //! own (fixed or automatic transient, full or periodic window), so lanes
@@ -73,9 +76,13 @@ impl Isa {
         match self {
             Isa::Baseline => true,
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => is_x86_feature_detected!("avx2"),
+            Isa::Avx2 => is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma"),
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => is_x86_feature_detected!("avx512f") && is_x86_feature_detected!("avx2"),
+            Isa::Avx512 => {
+                is_x86_feature_detected!("avx512f")
+                    && is_x86_feature_detected!("avx2")
+                    && is_x86_feature_detected!("fma")
+            }
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
         }
@@ -511,30 +518,34 @@ fn lane_step<const L: usize>(
     exh: &[[f64; L]; 8],
     ex1: &[[f64; L]; 8],
 ) {
+    let half_h = 0.5 * h;
     let k1 = derivative_lanes(c, y, ex0);
     let mut t = [[0.0; L]; 6];
     for i in 0..6 {
         for l in 0..L {
-            t[i][l] = y[i][l] + 0.5 * h * k1[i][l];
+            t[i][l] = half_h.mul_add(k1[i][l], y[i][l]);
         }
     }
     let k2 = derivative_lanes(c, &t, exh);
     for i in 0..6 {
         for l in 0..L {
-            t[i][l] = y[i][l] + 0.5 * h * k2[i][l];
+            t[i][l] = half_h.mul_add(k2[i][l], y[i][l]);
         }
     }
     let k3 = derivative_lanes(c, &t, exh);
     for i in 0..6 {
         for l in 0..L {
-            t[i][l] = y[i][l] + h * k3[i][l];
+            t[i][l] = h.mul_add(k3[i][l], y[i][l]);
         }
     }
     let k4 = derivative_lanes(c, &t, ex1);
     let h6 = h / 6.0;
     for i in 0..6 {
         for l in 0..L {
-            y[i][l] += h6 * (k1[i][l] + 2.0 * (k2[i][l] + k3[i][l]) + k4[i][l]);
+            y[i][l] = h6.mul_add(
+                2.0f64.mul_add(k2[i][l] + k3[i][l], k1[i][l]) + k4[i][l],
+                y[i][l],
+            );
         }
     }
 }
@@ -603,9 +614,9 @@ fn advance<const L: usize, const OBSERVE: bool, const BLOCKED: bool>(
 /// there: fewer spills and no sums through memory at every step).
 ///
 /// # Safety
-/// The CPU must support AVX2.
+/// The CPU must support AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn advance_avx2<const L: usize, const OBSERVE: bool>(
     r: &mut LaneRunner<'_, L>,
     n: u64,
@@ -618,6 +629,22 @@ unsafe fn advance_avx2<const L: usize, const OBSERVE: bool>(
 /// step (in blocks it ran about 15 % slower at 2 lanes with SSE2, BENCHMARKS.md).
 #[inline(never)]
 fn advance_baseline<const L: usize, const OBSERVE: bool>(
+    r: &mut LaneRunner<'_, L>,
+    n: u64,
+    sums: &mut LaneSums<L>,
+) {
+    advance::<L, OBSERVE, false>(r, n, sums)
+}
+
+/// [`advance_baseline`] compiled with FMA (the baseline's vectors with the
+/// hardware's fused multiply-add in place of the C library's `fma`; same
+/// results).
+///
+/// # Safety
+/// The CPU must support FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+unsafe fn advance_baseline_fma<const L: usize, const OBSERVE: bool>(
     r: &mut LaneRunner<'_, L>,
     n: u64,
     sums: &mut LaneSums<L>,
@@ -643,6 +670,11 @@ fn dispatch<const L: usize, const OBSERVE: bool>(
         // SAFETY: as above.
         #[cfg(target_arch = "x86_64")]
         Isa::Avx2 => unsafe { advance_avx2::<L, OBSERVE>(r, n, sums) },
+        // SAFETY: the CPU has FMA (checked in the guard).
+        #[cfg(target_arch = "x86_64")]
+        _ if crate::model::fma_in_hardware() => unsafe {
+            advance_baseline_fma::<L, OBSERVE>(r, n, sums)
+        },
         _ => advance_baseline::<L, OBSERVE>(r, n, sums),
     }
 }

@@ -13,7 +13,7 @@
 pub const MAX_OMEGA1: f64 = 100.0;
 
 use crate::error::{Error, Result};
-use crate::model::{Coefficients, Excitation, GearTrain, derivative};
+use crate::model::{Coefficients, Excitation, GearTrain, derivative_fused};
 use crate::solve::{DoPri, DoPriSettings, rk4_step};
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -482,6 +482,13 @@ fn cos_grid(m: usize, offset: f64) -> Vec<f64> {
 }
 
 /// One RK4 step of eq. 10 with tabulated excitations at `t`, `t + h/2`, `t + h`.
+///
+/// The stage states and the update are fused multiply-adds, in this order
+/// (every lane kernel performs the same operations):
+/// `t = fma(h/2, k1, y)`, `fma(h/2, k2, y)`, `fma(h, k3, y)`, then
+/// `y = fma(h/6, fma(2, k2 + k3, k1) + k4, y)`; the derivatives are
+/// [`derivative_fused`]. Compiled into an FMA copy of the loop where the
+/// CPU has FMA ([`Runner::run`]).
 #[inline(always)]
 fn step(
     c: &Coefficients,
@@ -491,23 +498,24 @@ fn step(
     exh: &Excitation,
     ex1: &Excitation,
 ) {
-    let k1 = derivative(c, y, ex0);
+    let half_h = 0.5 * h;
+    let k1 = derivative_fused(c, y, ex0);
     let mut t = [0.0; 6];
     for i in 0..6 {
-        t[i] = y[i] + 0.5 * h * k1[i];
+        t[i] = half_h.mul_add(k1[i], y[i]);
     }
-    let k2 = derivative(c, &t, exh);
+    let k2 = derivative_fused(c, &t, exh);
     for i in 0..6 {
-        t[i] = y[i] + 0.5 * h * k2[i];
+        t[i] = half_h.mul_add(k2[i], y[i]);
     }
-    let k3 = derivative(c, &t, exh);
+    let k3 = derivative_fused(c, &t, exh);
     for i in 0..6 {
-        t[i] = y[i] + h * k3[i];
+        t[i] = h.mul_add(k3[i], y[i]);
     }
-    let k4 = derivative(c, &t, ex1);
+    let k4 = derivative_fused(c, &t, ex1);
     let h6 = h / 6.0;
     for i in 0..6 {
-        y[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        y[i] = h6.mul_add(2.0f64.mul_add(k2[i] + k3[i], k1[i]) + k4[i], y[i]);
     }
 }
 
@@ -540,9 +548,36 @@ struct Runner<'a> {
 
 impl Runner<'_> {
     /// Advance `n` steps, calling `observe(y, ex)` after each with the
-    /// excitation at the new time.
+    /// excitation at the new time. Runs the loop compiled with FMA when the
+    /// CPU has it (same results, see [`step`]).
     #[inline(always)]
-    fn run(
+    fn run(&mut self, n: u64, n_p: u64, observe: impl FnMut(&[f64; 6], &Excitation)) -> Result<()> {
+        #[cfg(target_arch = "x86_64")]
+        if crate::model::fma_in_hardware() {
+            // SAFETY: the CPU has FMA (checked above).
+            return unsafe { self.run_fma(n, n_p, observe) };
+        }
+        self.run_loop(n, n_p, observe)
+    }
+
+    /// [`Runner::run_loop`] compiled with the FMA extension.
+    ///
+    /// # Safety
+    /// The CPU must support FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "fma")]
+    unsafe fn run_fma(
+        &mut self,
+        n: u64,
+        n_p: u64,
+        observe: impl FnMut(&[f64; 6], &Excitation),
+    ) -> Result<()> {
+        self.run_loop(n, n_p, observe)
+    }
+
+    /// The loop of [`Runner::run`].
+    #[inline(always)]
+    fn run_loop(
         &mut self,
         n: u64,
         n_p: u64,

@@ -354,29 +354,92 @@ impl System<6> for GearSystem<'_> {
     }
 }
 
-/// Eq. 10 given the excitation row `ex` (see [`Excitation`]).
+/// Whether this CPU executes fused multiply-adds in hardware (x86-64: the
+/// FMA3 extension; other targets: `false`, their `mul_add` is whatever the
+/// target provides). The model's arithmetic is the same either way: every
+/// `a.mul_add(b, c)` is IEEE 754 `fusedMultiplyAdd`, one rounding, so the
+/// software `fma` of the C library gives the hardware's bits, only slower.
 #[inline(always)]
+pub fn fma_in_hardware() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Eq. 10 given the excitation row `ex` (see [`Excitation`]).
+///
+/// The products feed the sums as fused multiply-adds (one rounding each),
+/// in this order (`fma(a, b, c) = a b + c`):
+///
+/// ```text
+/// shaft1 = fma(c13, q3', k13 q3)        shaft2 = fma(c23, q3', k23 q3)
+/// q1''   = fma(-ex0, f(q1), fma(-c11, q1', ex2 + shaft1))
+/// q2''   = fma(-ex3, f(q2), fma(-c22, q2', ex5 + shaft2))
+/// q3''   = fma(-k33, q3, fma(-c33, q3', fma(ex4, f(q2), fma(c32, q2',
+///              fma(ex1, f(q1), c31 q1')))))
+/// ```
+///
+/// Every path (this function, [`derivative_lanes`], the AVX-512 kernel)
+/// evaluates exactly these operations, so their results are bit-identical.
+/// Dispatches once per call to a copy compiled for the CPU's FMA unit when
+/// it has one; hot loops call [`derivative_fused`] inside their own
+/// FMA-compiled copies instead.
+#[inline]
 pub fn derivative(c: &Coefficients, y: &[f64; 6], ex: &Excitation) -> [f64; 6] {
+    #[cfg(target_arch = "x86_64")]
+    if fma_in_hardware() {
+        // SAFETY: the CPU has FMA (checked above).
+        return unsafe { derivative_fma(c, y, ex) };
+    }
+    derivative_fused(c, y, ex)
+}
+
+/// [`derivative_fused`] compiled with the FMA extension.
+///
+/// # Safety
+/// The CPU must support FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+unsafe fn derivative_fma(c: &Coefficients, y: &[f64; 6], ex: &Excitation) -> [f64; 6] {
+    derivative_fused(c, y, ex)
+}
+
+/// The operations of [`derivative`], for callers that are compiled with
+/// FMA themselves (or that accept the C library's `fma` per operation).
+#[inline(always)]
+pub fn derivative_fused(c: &Coefficients, y: &[f64; 6], ex: &Excitation) -> [f64; 6] {
     let f1 = backlash(y[0], c.backlash[0]);
     let f2 = backlash(y[1], c.backlash[1]);
-    let shaft1 = c.c13 * y[5] + c.k13 * y[2];
-    let shaft2 = c.c23 * y[5] + c.k23 * y[2];
+    let shaft1 = c.c13.mul_add(y[5], c.k13 * y[2]);
+    let shaft2 = c.c23.mul_add(y[5], c.k23 * y[2]);
     [
         y[3],
         y[4],
         y[5],
-        ex[2] + shaft1 - c.c11 * y[3] - ex[0] * f1,
-        ex[5] + shaft2 - c.c22 * y[4] - ex[3] * f2,
-        c.c31 * y[3] + ex[1] * f1 + c.c32 * y[4] + ex[4] * f2 - c.c33 * y[5] - c.k33 * y[2],
+        (-ex[0]).mul_add(f1, (-c.c11).mul_add(y[3], ex[2] + shaft1)),
+        (-ex[3]).mul_add(f2, (-c.c22).mul_add(y[4], ex[5] + shaft2)),
+        (-c.k33).mul_add(
+            y[2],
+            (-c.c33).mul_add(
+                y[5],
+                ex[4].mul_add(f2, c.c32.mul_add(y[4], ex[1].mul_add(f1, c.c31 * y[3]))),
+            ),
+        ),
     ]
 }
 
 /// [`derivative`] for `L` independent simulations in structure-of-arrays
 /// form: `y[i][l]` is state `i` of lane `l`, `ex[c][l]` column `c` of lane
-/// `l`'s [`Excitation`] row. Each lane evaluates exactly the expressions of
-/// [`derivative`] in the same order (no reassociation, no FMA), so lane `l`
-/// of the result is bit-identical to `derivative(c, y_l, ex_l)`; the loops
-/// over lanes are what the compiler turns into vector instructions.
+/// `l`'s [`Excitation`] row. Each lane evaluates exactly the fused
+/// operations of [`derivative`] in the same order (no reassociation), so
+/// lane `l` of the result is bit-identical to `derivative(c, y_l, ex_l)`;
+/// the loops over lanes are what the compiler turns into vector
+/// instructions (`vfmadd` where the caller is compiled with FMA).
 #[inline(always)]
 pub fn derivative_lanes<const L: usize>(
     c: &Coefficients,
@@ -387,16 +450,24 @@ pub fn derivative_lanes<const L: usize>(
     for l in 0..L {
         let f1 = backlash(y[0][l], c.backlash[0]);
         let f2 = backlash(y[1][l], c.backlash[1]);
-        let shaft1 = c.c13 * y[5][l] + c.k13 * y[2][l];
-        let shaft2 = c.c23 * y[5][l] + c.k23 * y[2][l];
+        let shaft1 = c.c13.mul_add(y[5][l], c.k13 * y[2][l]);
+        let shaft2 = c.c23.mul_add(y[5][l], c.k23 * y[2][l]);
         d[0][l] = y[3][l];
         d[1][l] = y[4][l];
         d[2][l] = y[5][l];
-        d[3][l] = ex[2][l] + shaft1 - c.c11 * y[3][l] - ex[0][l] * f1;
-        d[4][l] = ex[5][l] + shaft2 - c.c22 * y[4][l] - ex[3][l] * f2;
-        d[5][l] = c.c31 * y[3][l] + ex[1][l] * f1 + c.c32 * y[4][l] + ex[4][l] * f2
-            - c.c33 * y[5][l]
-            - c.k33 * y[2][l];
+        d[3][l] = (-ex[0][l]).mul_add(f1, (-c.c11).mul_add(y[3][l], ex[2][l] + shaft1));
+        d[4][l] = (-ex[3][l]).mul_add(f2, (-c.c22).mul_add(y[4][l], ex[5][l] + shaft2));
+        d[5][l] = (-c.k33).mul_add(
+            y[2][l],
+            (-c.c33).mul_add(
+                y[5][l],
+                ex[4][l].mul_add(
+                    f2,
+                    c.c32
+                        .mul_add(y[4][l], ex[1][l].mul_add(f1, c.c31 * y[3][l])),
+                ),
+            ),
+        );
     }
     d
 }
@@ -411,6 +482,40 @@ mod tests {
         assert_eq!(backlash(-1.0, 1.0), 0.0);
         assert_eq!(backlash(2.5, 1.0), 1.5);
         assert_eq!(backlash(-3.0, 1.0), -2.0);
+    }
+
+    /// The software `fma` (this test's own `derivative_fused`, compiled
+    /// without the FMA extension: the C library's function) and the
+    /// dispatched `derivative` (the hardware's instruction where the CPU has
+    /// one) give the same bits, so CPUs without FMA compute the same
+    /// results as those with it. Inputs from a fixed-seed generator over
+    /// magnitudes 1e-6 to 1e3 and both backlash regions.
+    #[test]
+    fn fused_derivative_is_the_same_in_software_and_hardware() {
+        let c = Coefficients::new(&DimensionlessParams::paper(0.08));
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+            let scale = 10f64.powf(-6.0 + 9.0 * u);
+            if seed & 1 == 0 { scale } else { -scale }
+        };
+        let mut differ = 0;
+        for _ in 0..20_000 {
+            let y: [f64; 6] = std::array::from_fn(|_| next());
+            let ex: Excitation = std::array::from_fn(|_| next());
+            let soft = derivative_fused(&c, &y, &ex);
+            let hard = derivative(&c, &y, &ex);
+            if soft.map(f64::to_bits) != hard.map(f64::to_bits) {
+                differ += 1;
+            }
+        }
+        assert_eq!(differ, 0, "software and hardware FMA disagree");
+        // And the fusion is real: one rounding, not two.
+        let (a, b) = (1.0 + f64::EPSILON, 1.0 - f64::EPSILON);
+        assert_eq!(a.mul_add(b, -1.0), -f64::EPSILON * f64::EPSILON);
     }
 
     #[test]

@@ -152,9 +152,44 @@ impl<const N: usize> Stats<N> {
 
 /// Advance `y` by `steps` RK4 steps from half step `j0`, accumulating the
 /// states after each step into `stats` when given. The state arithmetic is
-/// expression for expression that of [`crate::analysis::simulate`]'s
-/// stepper, so a gear orbit reproduces its samples bit for bit.
+/// operation for operation that of [`crate::analysis::simulate`]'s
+/// stepper (its fused multiply-adds included, run in an FMA-compiled copy
+/// where the CPU has FMA), so a gear orbit reproduces its samples bit for
+/// bit.
 pub fn advance<const N: usize, F: Flow<N>>(
+    flow: &F,
+    j0: usize,
+    steps: usize,
+    y: &mut [f64; N],
+    stats: Option<&mut Stats<N>>,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::model::fma_in_hardware() {
+        // SAFETY: the CPU has FMA (checked above).
+        return unsafe { advance_fma(flow, j0, steps, y, stats) };
+    }
+    advance_loop(flow, j0, steps, y, stats)
+}
+
+/// [`advance_loop`] compiled with the FMA extension.
+///
+/// # Safety
+/// The CPU must support FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+unsafe fn advance_fma<const N: usize, F: Flow<N>>(
+    flow: &F,
+    j0: usize,
+    steps: usize,
+    y: &mut [f64; N],
+    stats: Option<&mut Stats<N>>,
+) {
+    advance_loop(flow, j0, steps, y, stats)
+}
+
+/// The loop of [`advance`].
+#[inline(always)]
+fn advance_loop<const N: usize, F: Flow<N>>(
     flow: &F,
     j0: usize,
     steps: usize,
@@ -162,25 +197,25 @@ pub fn advance<const N: usize, F: Flow<N>>(
     mut stats: Option<&mut Stats<N>>,
 ) {
     let h = flow.step();
-    let h6 = h / 6.0;
+    let (half_h, h6) = (0.5 * h, h / 6.0);
     let mut t = [0.0; N];
     for s in 0..steps {
         let j = j0 + 2 * s;
         let k1 = flow.field(j, y);
         for i in 0..N {
-            t[i] = y[i] + 0.5 * h * k1[i];
+            t[i] = half_h.mul_add(k1[i], y[i]);
         }
         let k2 = flow.field(j + 1, &t);
         for i in 0..N {
-            t[i] = y[i] + 0.5 * h * k2[i];
+            t[i] = half_h.mul_add(k2[i], y[i]);
         }
         let k3 = flow.field(j + 1, &t);
         for i in 0..N {
-            t[i] = y[i] + h * k3[i];
+            t[i] = h.mul_add(k3[i], y[i]);
         }
         let k4 = flow.field(j + 2, &t);
         for i in 0..N {
-            y[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+            y[i] = h6.mul_add(2.0f64.mul_add(k2[i] + k3[i], k1[i]) + k4[i], y[i]);
         }
         if let Some(st) = stats.as_deref_mut() {
             st.push(y);
@@ -190,8 +225,42 @@ pub fn advance<const N: usize, F: Flow<N>>(
 
 /// [`advance`] with the variational equations: returns the derivative of
 /// the end state with respect to the start state (the RK4 map's Jacobian,
-/// see the module docs), starting from the identity.
+/// see the module docs), starting from the identity. The states take the
+/// operations of [`advance`].
 pub fn advance_variational<const N: usize, F: Flow<N>>(
+    flow: &F,
+    j0: usize,
+    steps: usize,
+    y: &mut [f64; N],
+    stats: Option<&mut Stats<N>>,
+) -> Mat<N> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::model::fma_in_hardware() {
+        // SAFETY: the CPU has FMA (checked above).
+        return unsafe { advance_variational_fma(flow, j0, steps, y, stats) };
+    }
+    advance_variational_loop(flow, j0, steps, y, stats)
+}
+
+/// [`advance_variational_loop`] compiled with the FMA extension.
+///
+/// # Safety
+/// The CPU must support FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+unsafe fn advance_variational_fma<const N: usize, F: Flow<N>>(
+    flow: &F,
+    j0: usize,
+    steps: usize,
+    y: &mut [f64; N],
+    stats: Option<&mut Stats<N>>,
+) -> Mat<N> {
+    advance_variational_loop(flow, j0, steps, y, stats)
+}
+
+/// The loop of [`advance_variational`].
+#[inline(always)]
+fn advance_variational_loop<const N: usize, F: Flow<N>>(
     flow: &F,
     j0: usize,
     steps: usize,
@@ -199,7 +268,7 @@ pub fn advance_variational<const N: usize, F: Flow<N>>(
     mut stats: Option<&mut Stats<N>>,
 ) -> Mat<N> {
     let h = flow.step();
-    let h6 = h / 6.0;
+    let (half_h, h6) = (0.5 * h, h / 6.0);
     let mut phi = Mat::<N>::identity();
     let mut t = [0.0; N];
     for s in 0..steps {
@@ -207,22 +276,22 @@ pub fn advance_variational<const N: usize, F: Flow<N>>(
         let k1 = flow.field(j, y);
         let m1 = flow.jacobian_times(j, y, &phi);
         for i in 0..N {
-            t[i] = y[i] + 0.5 * h * k1[i];
+            t[i] = half_h.mul_add(k1[i], y[i]);
         }
         let k2 = flow.field(j + 1, &t);
         let m2 = flow.jacobian_times(j + 1, &t, &(phi + m1 * (0.5 * h)));
         for i in 0..N {
-            t[i] = y[i] + 0.5 * h * k2[i];
+            t[i] = half_h.mul_add(k2[i], y[i]);
         }
         let k3 = flow.field(j + 1, &t);
         let m3 = flow.jacobian_times(j + 1, &t, &(phi + m2 * (0.5 * h)));
         for i in 0..N {
-            t[i] = y[i] + h * k3[i];
+            t[i] = h.mul_add(k3[i], y[i]);
         }
         let k4 = flow.field(j + 2, &t);
         let m4 = flow.jacobian_times(j + 2, &t, &(phi + m3 * h));
         for i in 0..N {
-            y[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+            y[i] = h6.mul_add(2.0f64.mul_add(k2[i] + k3[i], k1[i]) + k4[i], y[i]);
         }
         phi += (m1 + (m2 + m3) * 2.0 + m4) * h6;
         if let Some(st) = stats.as_deref_mut() {

@@ -10,7 +10,9 @@
 //!
 //! Exact: each intrinsic is the IEEE operation of the scalar expression it
 //! replaces, in the scalar path's order (`_mm512_add_pd` etc. carry no
-//! contraction or reassociation flags). The compare-selects map onto
+//! contraction or reassociation flags; `_mm512_fmadd_pd` is the scalar
+//! `mul_add`, `_mm512_fnmadd_pd(a, b, c)` the scalar `(-a).mul_add(b, c)`,
+//! both one rounding of the exact value). The compare-selects map onto
 //! `vmaxpd` / `vminpd`, whose result is the *second* operand unless the
 //! first is strictly greater (smaller), NaN and signed zeros included:
 //! `max(a, b) = if a > b { a } else { b }`, which is what the scalar code
@@ -18,9 +20,9 @@
 
 use core::arch::x86_64::{
     __m512d, __m512i, _CMP_LE_OQ, _CMP_LT_OQ, _mm512_abs_pd, _mm512_add_pd, _mm512_cmp_pd_mask,
-    _mm512_div_pd, _mm512_loadu_epi64, _mm512_loadu_pd, _mm512_mask_add_epi64, _mm512_max_pd,
-    _mm512_min_pd, _mm512_mul_pd, _mm512_set1_epi64, _mm512_set1_pd, _mm512_setzero_pd,
-    _mm512_storeu_epi64, _mm512_storeu_pd, _mm512_sub_pd,
+    _mm512_div_pd, _mm512_fmadd_pd, _mm512_fnmadd_pd, _mm512_loadu_epi64, _mm512_loadu_pd,
+    _mm512_mask_add_epi64, _mm512_max_pd, _mm512_min_pd, _mm512_mul_pd, _mm512_set1_epi64,
+    _mm512_set1_pd, _mm512_setzero_pd, _mm512_storeu_epi64, _mm512_storeu_pd, _mm512_sub_pd,
 };
 
 use super::{LaneMoments, LaneRunner, LaneSums, OBSERVE_BLOCK};
@@ -28,7 +30,7 @@ use crate::model::Coefficients;
 
 /// Row of 8 lanes from memory. `L` must be 8 (checked by the caller).
 #[inline]
-#[target_feature(enable = "avx512f")]
+#[target_feature(enable = "avx512f,fma")]
 fn ld<const L: usize>(row: &[f64; L]) -> __m512d {
     debug_assert_eq!(L, 8);
     // SAFETY: `row` holds `L` = 8 readable f64.
@@ -37,7 +39,7 @@ fn ld<const L: usize>(row: &[f64; L]) -> __m512d {
 
 /// Store a row of 8 lanes.
 #[inline]
-#[target_feature(enable = "avx512f")]
+#[target_feature(enable = "avx512f,fma")]
 fn st<const L: usize>(row: &mut [f64; L], v: __m512d) {
     debug_assert_eq!(L, 8);
     // SAFETY: `row` holds `L` = 8 writable f64.
@@ -47,7 +49,7 @@ fn st<const L: usize>(row: &mut [f64; L], v: __m512d) {
 /// `model::backlash` per lane: `(if up > 0 { up } else { 0 }) + (if lo < 0
 /// { lo } else { 0 })`.
 #[inline]
-#[target_feature(enable = "avx512f")]
+#[target_feature(enable = "avx512f,fma")]
 fn backlash(q: __m512d, b: __m512d) -> __m512d {
     let zero = _mm512_setzero_pd();
     let up = _mm512_sub_pd(q, b);
@@ -72,7 +74,7 @@ struct Splat {
 
 impl Splat {
     #[inline]
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,fma")]
     fn new(c: &Coefficients) -> Splat {
         let s = |x: f64| _mm512_set1_pd(x);
         Splat {
@@ -91,51 +93,45 @@ impl Splat {
     }
 }
 
-/// `model::derivative_lanes` for 8 lanes, operation for operation.
+/// `model::derivative_lanes` for 8 lanes, operation for operation (the
+/// fused order of `model::derivative`).
 #[inline]
-#[target_feature(enable = "avx512f")]
+#[target_feature(enable = "avx512f,fma")]
 fn derivative<const L: usize>(c: &Splat, y: &[__m512d; 6], ex: &[[f64; L]; 8]) -> [__m512d; 6] {
-    let (add, sub, mul) = (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd);
+    let (add, mul, fma, fnma) = (
+        _mm512_add_pd,
+        _mm512_mul_pd,
+        _mm512_fmadd_pd,
+        _mm512_fnmadd_pd,
+    );
     let f1 = backlash(y[0], c.b[0]);
     let f2 = backlash(y[1], c.b[1]);
-    let shaft1 = add(mul(c.c13, y[5]), mul(c.k13, y[2]));
-    let shaft2 = add(mul(c.c23, y[5]), mul(c.k23, y[2]));
-    // ex2 + shaft1 - c11 q1' - ex0 f1
-    let d3 = sub(
-        sub(add(ld(&ex[2]), shaft1), mul(c.c11, y[3])),
-        mul(ld(&ex[0]), f1),
-    );
-    // ex5 + shaft2 - c22 q2' - ex3 f2
-    let d4 = sub(
-        sub(add(ld(&ex[5]), shaft2), mul(c.c22, y[4])),
-        mul(ld(&ex[3]), f2),
-    );
-    // c31 q1' + ex1 f1 + c32 q2' + ex4 f2 - c33 q3' - k33 q3
-    let d5 = sub(
-        sub(
-            add(
-                add(add(mul(c.c31, y[3]), mul(ld(&ex[1]), f1)), mul(c.c32, y[4])),
-                mul(ld(&ex[4]), f2),
-            ),
-            mul(c.c33, y[5]),
-        ),
-        mul(c.k33, y[2]),
-    );
+    let shaft1 = fma(c.c13, y[5], mul(c.k13, y[2]));
+    let shaft2 = fma(c.c23, y[5], mul(c.k23, y[2]));
+    let d3 = fnma(ld(&ex[0]), f1, fnma(c.c11, y[3], add(ld(&ex[2]), shaft1)));
+    let d4 = fnma(ld(&ex[3]), f2, fnma(c.c22, y[4], add(ld(&ex[5]), shaft2)));
+    // fma(-k33, q3, fma(-c33, q3', fma(ex4, f2, fma(c32, q2', fma(ex1, f1, c31 q1')))))
+    let d5 = mul(c.c31, y[3]);
+    let d5 = fma(ld(&ex[1]), f1, d5);
+    let d5 = fma(c.c32, y[4], d5);
+    let d5 = fma(ld(&ex[4]), f2, d5);
+    let d5 = fnma(c.c33, y[5], d5);
+    let d5 = fnma(c.k33, y[2], d5);
     [y[3], y[4], y[5], d3, d4, d5]
 }
 
-/// `y + a k`, state by state.
+/// `fma(a, k, y)`, state by state.
 #[inline]
-#[target_feature(enable = "avx512f")]
+#[target_feature(enable = "avx512f,fma")]
 fn axpy(y: &[__m512d; 6], a: __m512d, k: &[__m512d; 6]) -> [__m512d; 6] {
-    core::array::from_fn(|i| _mm512_add_pd(y[i], _mm512_mul_pd(a, k[i])))
+    core::array::from_fn(|i| _mm512_fmadd_pd(a, k[i], y[i]))
 }
 
 /// `LaneMoments::push` of quantity `i` for the `n` values `x(t)`, `t` in
 /// order: the moments stay in registers over the block, and every lane
 /// sees the scalar path's operations on its values in the scalar order.
 #[inline]
-#[target_feature(enable = "avx512f")]
+#[target_feature(enable = "avx512f,fma")]
 fn push_block<const N: usize, const L: usize>(
     m: &mut LaneMoments<N, L>,
     i: usize,
@@ -166,7 +162,7 @@ fn push_block<const N: usize, const L: usize>(
 /// in registers), so every lane's sums see the scalar path's operations in
 /// its order; the quantities are independent of one another.
 #[inline]
-#[target_feature(enable = "avx512f")]
+#[target_feature(enable = "avx512f,fma")]
 fn observe_block<const L: usize>(
     s: &mut LaneSums<L>,
     ys: &[[__m512d; 6]],
@@ -230,15 +226,15 @@ fn observe_block<const L: usize>(
 /// observing each into `sums` when `OBSERVE`.
 ///
 /// # Safety
-/// The CPU must support AVX-512F, and `L` must be 8.
-#[target_feature(enable = "avx512f")]
+/// The CPU must support AVX-512F and FMA, and `L` must be 8.
+#[target_feature(enable = "avx512f,fma")]
 pub(super) unsafe fn advance<const L: usize, const OBSERVE: bool>(
     r: &mut LaneRunner<'_, L>,
     n: u64,
     sums: &mut LaneSums<L>,
 ) {
     assert_eq!(L, 8, "the AVX-512F kernel holds 8 lanes");
-    let (add, mul) = (_mm512_add_pd, _mm512_mul_pd);
+    let (add, fma) = (_mm512_add_pd, _mm512_fmadd_pd);
     let c = Splat::new(&r.c);
     let h = r.h;
     // The scalar step's factors, computed as it computes them.
@@ -260,9 +256,9 @@ pub(super) unsafe fn advance<const L: usize, const OBSERVE: bool>(
         let k3 = derivative(&c, &axpy(y, half_h, &k2), exh);
         let k4 = derivative(&c, &axpy(y, full_h, &k3), ex1);
         for i in 0..6 {
-            // `y += h6 * (k1 + 2 (k2 + k3) + k4)`.
-            let s = add(add(k1[i], mul(two, add(k2[i], k3[i]))), k4[i]);
-            y[i] = add(y[i], mul(h6, s));
+            // `y = fma(h6, fma(2, k2 + k3, k1) + k4, y)`.
+            let s = add(fma(two, add(k2[i], k3[i]), k1[i]), k4[i]);
+            y[i] = fma(h6, s, y[i]);
         }
         *j = j1;
     };
