@@ -28,7 +28,7 @@
 //! other architectures get the baseline only. The AVX2 and AVX-512 kernels
 //! are compiled with FMA (required by `Isa::is_supported`), the baseline one
 //! twice, with FMA for CPUs that have it and without (each `mul_add` then
-//! the C library's correctly rounded `fma`: the same bits, slowly). Only
+//! the runtime's correctly rounded software `fma`: the same bits, slowly). Only
 //! the model's `mul_add`s are fused: LLVM contracts no `a * b + c` itself.
 //!
 //! **Every setting.** Each lane follows the scalar run's schedule on its
@@ -560,6 +560,21 @@ struct LaneRunner<'a, const L: usize> {
     y: [[f64; L]; 6],
 }
 
+/// One step of the group from half step `j`, `j` moved on. A function, not
+/// a closure inside [`advance`]: a closure called out of line is one copy
+/// shared by every compiled kernel (without their target features, FMA
+/// included), a function marked `inline(always)` is compiled into each.
+#[inline(always)]
+fn group_step<const L: usize>(r: &LaneRunner<'_, L>, y: &mut [[f64; L]; 6], j: &mut usize) {
+    let len = r.table.len();
+    let mut j1 = *j + 2;
+    if j1 >= len {
+        j1 -= len;
+    }
+    lane_step(&r.c, r.h, y, &r.table[*j], &r.table[*j + 1], &r.table[j1]);
+    *j = j1;
+}
+
 /// The kernel: advance `n` steps, observing each into `sums` when `OBSERVE`
 /// (in blocks of [`OBSERVE_BLOCK`] steps when `BLOCKED`, else after every
 /// step; the same sums either way).
@@ -569,20 +584,11 @@ fn advance<const L: usize, const OBSERVE: bool, const BLOCKED: bool>(
     n: u64,
     sums: &mut LaneSums<L>,
 ) {
-    let len = r.table.len();
     let mut y = r.y;
     let mut j = r.j;
-    let step = |y: &mut [[f64; L]; 6], j: &mut usize| {
-        let mut j1 = *j + 2;
-        if j1 >= len {
-            j1 -= len;
-        }
-        lane_step(&r.c, r.h, y, &r.table[*j], &r.table[*j + 1], &r.table[j1]);
-        *j = j1;
-    };
     if OBSERVE && !BLOCKED {
         for _ in 0..n {
-            step(&mut y, &mut j);
+            group_step(r, &mut y, &mut j);
             sums.observe(&y, &r.table[j]);
         }
     } else if OBSERVE {
@@ -594,7 +600,7 @@ fn advance<const L: usize, const OBSERVE: bool, const BLOCKED: bool>(
         while left > 0 {
             let m = left.min(OBSERVE_BLOCK as u64) as usize;
             for t in 0..m {
-                step(&mut y, &mut j);
+                group_step(r, &mut y, &mut j);
                 ys[t] = y;
                 rows[t] = j;
             }
@@ -603,7 +609,7 @@ fn advance<const L: usize, const OBSERVE: bool, const BLOCKED: bool>(
         }
     } else {
         for _ in 0..n {
-            step(&mut y, &mut j);
+            group_step(r, &mut y, &mut j);
         }
     }
     r.y = y;
@@ -637,7 +643,7 @@ fn advance_baseline<const L: usize, const OBSERVE: bool>(
 }
 
 /// [`advance_baseline`] compiled with FMA (the baseline's vectors with the
-/// hardware's fused multiply-add in place of the C library's `fma`; same
+/// hardware's fused multiply-add in place of the runtime's software `fma`; same
 /// results).
 ///
 /// # Safety

@@ -358,7 +358,7 @@ impl System<6> for GearSystem<'_> {
 /// FMA3 extension; other targets: `false`, their `mul_add` is whatever the
 /// target provides). The model's arithmetic is the same either way: every
 /// `a.mul_add(b, c)` is IEEE 754 `fusedMultiplyAdd`, one rounding, so the
-/// software `fma` of the C library gives the hardware's bits, only slower.
+/// software `fma` of Rust's runtime (compiler-builtins) gives the hardware's bits, only slower.
 #[inline(always)]
 pub fn fma_in_hardware() -> bool {
     #[cfg(target_arch = "x86_64")]
@@ -410,7 +410,7 @@ unsafe fn derivative_fma(c: &Coefficients, y: &[f64; 6], ex: &Excitation) -> [f6
 }
 
 /// The operations of [`derivative`], for callers that are compiled with
-/// FMA themselves (or that accept the C library's `fma` per operation).
+/// FMA themselves (or that accept the runtime's software `fma` per operation).
 #[inline(always)]
 pub fn derivative_fused(c: &Coefficients, y: &[f64; 6], ex: &Excitation) -> [f64; 6] {
     let f1 = backlash(y[0], c.backlash[0]);
@@ -485,7 +485,7 @@ mod tests {
     }
 
     /// The software `fma` (this test's own `derivative_fused`, compiled
-    /// without the FMA extension: the C library's function) and the
+    /// without the FMA extension: the runtime's software function) and the
     /// dispatched `derivative` (the hardware's instruction where the CPU has
     /// one) give the same bits, so CPUs without FMA compute the same
     /// results as those with it. Inputs from a fixed-seed generator over
