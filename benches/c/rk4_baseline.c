@@ -32,23 +32,21 @@ typedef struct {
 } coeffs;
 
 static inline double backlash(double q, double b) {
-    double up = q - b;
-    double lo = q + b;
-    return (up > 0.0 ? up : 0.0) + (lo < 0.0 ? lo : 0.0);
+    double m = q > b ? b : q;
+    m = m < -b ? -b : m;
+    return q - m;
 }
 
 static inline void derivative(const coeffs *c, const double *y, const double *ex, double *d) {
     double f1 = backlash(y[0], c->b[0]);
     double f2 = backlash(y[1], c->b[1]);
-    double shaft1 = fma(c->c13, y[5], c->k13 * y[2]);
-    double shaft2 = fma(c->c23, y[5], c->k23 * y[2]);
     d[0] = y[3];
     d[1] = y[4];
     d[2] = y[5];
-    d[3] = fma(-ex[0], f1, fma(-c->c11, y[3], ex[2] + shaft1));
-    d[4] = fma(-ex[3], f2, fma(-c->c22, y[4], ex[5] + shaft2));
-    d[5] = fma(-c->k33, y[2],
-               fma(-c->c33, y[5], fma(ex[4], f2, fma(c->c32, y[4], fma(ex[1], f1, c->c31 * y[3])))));
+    d[3] = fma(c->c13, y[5], fma(-c->c11, y[3], fma(-ex[0], f1, fma(c->k13, y[2], ex[2]))));
+    d[4] = fma(c->c23, y[5], fma(-c->c22, y[4], fma(-ex[3], f2, fma(c->k23, y[2], ex[5]))));
+    d[5] = fma(-c->c33, y[5],
+               fma(c->c32, y[4], fma(c->c31, y[3], fma(ex[4], f2, fma(ex[1], f1, -c->k33 * y[2])))));
 }
 
 static void run(const coeffs *c, double h, const double *table, uint64_t rows, uint64_t steps,

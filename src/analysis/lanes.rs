@@ -354,7 +354,7 @@ impl<const N: usize, const L: usize> LaneMoments<N, L> {
                 let x = y[i][l];
                 let d = x - self.shift[i][l];
                 self.sum[i][l] += d;
-                self.sum_sq[i][l] += d * d;
+                self.sum_sq[i][l] = d.mul_add(d, self.sum_sq[i][l]);
                 self.lo[i][l] = if x < self.lo[i][l] { x } else { self.lo[i][l] };
                 self.hi[i][l] = if x > self.hi[i][l] { x } else { self.hi[i][l] };
             }
@@ -374,7 +374,7 @@ impl<const N: usize, const L: usize> LaneMoments<N, L> {
             for l in 0..L {
                 let d = x[l] - shift[l];
                 sum[l] += d;
-                sum_sq[l] += d * d;
+                sum_sq[l] = d.mul_add(d, sum_sq[l]);
                 lo[l] = if x[l] < lo[l] { x[l] } else { lo[l] };
                 hi[l] = if x[l] > hi[l] { x[l] } else { hi[l] };
             }
@@ -442,7 +442,7 @@ impl<const L: usize> LaneSums<L> {
     /// The observation of the scalar window loop, lane by lane, after a
     /// step that ended at excitation row `ex`.
     #[inline(always)]
-    fn observe(&mut self, y: &[[f64; L]; 6], ex: &[[f64; L]; 8]) {
+    fn observe(&mut self, y: &[[f64; L]; 6], ex: &[[f64; L]; 8], imposed: &[[f64; L]; 2]) {
         self.states.push(y);
         let b = self.obs.backlash;
         let mut w = [[0.0; L]; 2];
@@ -455,8 +455,8 @@ impl<const L: usize> LaneSums<L> {
             // Observables::force and ::kinematic, inlined per lane.
             w[0][l] = ex[6][l] * crate::model::backlash(y[0][l], b[0]) + self.obs.dw[0] * y[3][l];
             w[1][l] = ex[7][l] * crate::model::backlash(y[1][l], b[1]) + self.obs.dw[1] * y[4][l];
-            k[0][l] = y[0][l] + (ex[2][l] - self.obs.load[0]) / self.obs.omega_sq[0];
-            k[1][l] = y[1][l] + (ex[5][l] - self.obs.load[1]) / self.obs.omega_sq[1];
+            k[0][l] = y[0][l] + imposed[0][l];
+            k[1][l] = y[1][l] + imposed[1][l];
         }
         self.forces.push(&w);
         self.dte.push(&k);
@@ -469,7 +469,13 @@ impl<const L: usize> LaneSums<L> {
     /// another); the sums stay in registers over the block instead of going
     /// through memory at every step.
     #[inline(always)]
-    fn observe_block(&mut self, ys: &[[[f64; L]; 6]], rows: &[usize], table: &[[[f64; L]; 8]]) {
+    fn observe_block(
+        &mut self,
+        ys: &[[[f64; L]; 6]],
+        rows: &[usize],
+        table: &[[[f64; L]; 8]],
+        imposed: &[[[f64; L]; 2]],
+    ) {
         let n = ys.len();
         debug_assert_eq!(rows.len(), n);
         for i in 0..6 {
@@ -487,7 +493,7 @@ impl<const L: usize> LaneSums<L> {
             self.sep[s] = sep;
             self.back[s] = back;
         }
-        let (dw, load, omega_sq) = (self.obs.dw, self.obs.load, self.obs.omega_sq);
+        let dw = self.obs.dw;
         for s in 0..2 {
             // Observables::force and ::kinematic, inlined per lane.
             self.forces.push_block(s, n, |t| {
@@ -497,8 +503,8 @@ impl<const L: usize> LaneSums<L> {
                 })
             });
             self.dte.push_block(s, n, |t| {
-                let (y, ex) = (&ys[t], &table[rows[t]]);
-                core::array::from_fn(|l| y[s][l] + (ex[2 + 3 * s][l] - load[s]) / omega_sq[s])
+                let (y, e) = (&ys[t], &imposed[rows[t]][s]);
+                core::array::from_fn(|l| y[s][l] + e[l])
             });
         }
     }
@@ -555,6 +561,11 @@ struct LaneRunner<'a, const L: usize> {
     c: Coefficients,
     h: f64,
     table: &'a [[[f64; L]; 8]],
+    /// The imposed error of each row and lane, `(x_i - F_i) / Omega_i^2`
+    /// ([`Observables::kinematic`] without its `q_i`): computed once per
+    /// row here instead of at every window step, the same operations on the
+    /// same values, so the same bits.
+    imposed: &'a [[[f64; L]; 2]],
     /// Half-step index into the table (even: at a full step).
     j: usize,
     y: [[f64; L]; 6],
@@ -589,7 +600,7 @@ fn advance<const L: usize, const OBSERVE: bool, const BLOCKED: bool>(
     if OBSERVE && !BLOCKED {
         for _ in 0..n {
             group_step(r, &mut y, &mut j);
-            sums.observe(&y, &r.table[j]);
+            sums.observe(&y, &r.table[j], &r.imposed[j]);
         }
     } else if OBSERVE {
         // The window: blocks of steps, their states kept, then observed
@@ -604,7 +615,7 @@ fn advance<const L: usize, const OBSERVE: bool, const BLOCKED: bool>(
                 ys[t] = y;
                 rows[t] = j;
             }
-            sums.observe_block(&ys[..m], &rows[..m], r.table);
+            sums.observe_block(&ys[..m], &rows[..m], r.table, r.imposed);
             left -= m as u64;
         }
     } else {
@@ -908,9 +919,18 @@ fn run_group<const L: usize>(
             }
         }
     }
+    let obs = Observables::new(ctx.train, ctx.omega1);
+    let imposed: Vec<[[f64; L]; 2]> = table
+        .iter()
+        .map(|row| {
+            core::array::from_fn(|s| {
+                core::array::from_fn(|l| (row[2 + 3 * s][l] - obs.load[s]) / obs.omega_sq[s])
+            })
+        })
+        .collect();
     let mut y = [[0.0; L]; 6];
     let mut sums = LaneSums {
-        obs: Observables::new(ctx.train, ctx.omega1),
+        obs,
         states: LaneMoments::new(),
         sep: [[0; L]; 2],
         back: [[0; L]; 2],
@@ -939,6 +959,7 @@ fn run_group<const L: usize>(
             c: ctx.train.coefficients(),
             h: ctx.plan.h,
             table: &table,
+            imposed: &imposed,
             j: *j,
             y,
         },

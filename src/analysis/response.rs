@@ -535,6 +535,58 @@ pub(crate) fn check_finite(y: &[f64; 6], tau: f64, step: u64) -> Result<()> {
     }
 }
 
+/// What [`Runner::run`] does after every step with the new state and the
+/// excitation row at its time. A trait with an `inline(always)` method, not
+/// a closure: a closure is compiled out of line, once, without the FMA copy's
+/// target features (its `mul_add`s would be the runtime's software `fma`),
+/// while this method is compiled into each copy of the loop.
+trait StepObserver {
+    /// Observe the state `y` after a step, `ex` the excitation at its time.
+    fn observe(&mut self, y: &[f64; 6], ex: &Excitation);
+}
+
+/// The transient: nothing observed.
+struct Unobserved;
+
+impl StepObserver for Unobserved {
+    #[inline(always)]
+    fn observe(&mut self, _: &[f64; 6], _: &Excitation) {}
+}
+
+/// The measurement window: the sums of [`WindowSums`] and, when asked, the
+/// time history.
+struct WindowObserver<'a, 'h> {
+    obs: &'a Observables,
+    sums: &'a mut WindowSums,
+    hist: Option<&'a mut (dyn HistorySink + 'h)>,
+    /// Tau of the window's first row.
+    tau0: f64,
+    /// Step (tau units).
+    h: f64,
+    /// History rows written.
+    rows: u64,
+}
+
+impl StepObserver for WindowObserver<'_, '_> {
+    #[inline(always)]
+    fn observe(&mut self, y: &[f64; 6], ex: &Excitation) {
+        let (sums, b) = (&mut *self.sums, self.obs.backlash);
+        sums.states.push(y);
+        for s in 0..2 {
+            sums.sep[s] += (y[s].abs() <= b[s]) as u64;
+            sums.back[s] += (y[s] < -b[s]) as u64;
+        }
+        let w = self.obs.force(y, ex);
+        sums.forces.push(&w);
+        sums.dte.push(&self.obs.kinematic(y, ex));
+        if let Some(hst) = self.hist.as_deref_mut() {
+            self.rows += 1;
+            let tau = self.tau0 + self.rows as f64 * self.h;
+            hst.row(&[tau, y[0], y[1], y[2], y[3], y[4], y[5], w[0], w[1]]);
+        }
+    }
+}
+
 /// The fixed-step integrator of one run: table, position, state.
 struct Runner<'a> {
     c: Coefficients,
@@ -547,11 +599,11 @@ struct Runner<'a> {
 }
 
 impl Runner<'_> {
-    /// Advance `n` steps, calling `observe(y, ex)` after each with the
-    /// excitation at the new time. Runs the loop compiled with FMA when the
-    /// CPU has it (same results, see [`step`]).
+    /// Advance `n` steps, calling `observe.observe(y, ex)` after each with
+    /// the excitation at the new time. Runs the loop compiled with FMA when
+    /// the CPU has it (same results, see [`step`]).
     #[inline(always)]
-    fn run(&mut self, n: u64, n_p: u64, observe: impl FnMut(&[f64; 6], &Excitation)) -> Result<()> {
+    fn run(&mut self, n: u64, n_p: u64, observe: &mut impl StepObserver) -> Result<()> {
         #[cfg(target_arch = "x86_64")]
         if crate::model::fma_in_hardware() {
             // SAFETY: the CPU has FMA (checked above).
@@ -566,23 +618,13 @@ impl Runner<'_> {
     /// The CPU must support FMA.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "fma")]
-    unsafe fn run_fma(
-        &mut self,
-        n: u64,
-        n_p: u64,
-        observe: impl FnMut(&[f64; 6], &Excitation),
-    ) -> Result<()> {
+    unsafe fn run_fma(&mut self, n: u64, n_p: u64, observe: &mut impl StepObserver) -> Result<()> {
         self.run_loop(n, n_p, observe)
     }
 
     /// The loop of [`Runner::run`].
     #[inline(always)]
-    fn run_loop(
-        &mut self,
-        n: u64,
-        n_p: u64,
-        mut observe: impl FnMut(&[f64; 6], &Excitation),
-    ) -> Result<()> {
+    fn run_loop(&mut self, n: u64, n_p: u64, observe: &mut impl StepObserver) -> Result<()> {
         let len = self.table.len();
         for _ in 0..n {
             let j0 = self.j;
@@ -601,7 +643,7 @@ impl Runner<'_> {
             );
             self.j = j1;
             self.steps += 1;
-            observe(&self.y, &self.table[j1]);
+            observe.observe(&self.y, &self.table[j1]);
             if self.steps.is_multiple_of(n_p) {
                 check_finite(&self.y, self.steps as f64 * self.h, self.steps)?;
             }
@@ -638,7 +680,7 @@ impl<const N: usize> Moments<N> {
         for i in 0..N {
             let d = y[i] - self.shift[i];
             self.sum[i] += d;
-            self.sum_sq[i] += d * d;
+            self.sum_sq[i] = d.mul_add(d, self.sum_sq[i]);
             self.lo[i] = if y[i] < self.lo[i] { y[i] } else { self.lo[i] };
             self.hi[i] = if y[i] > self.hi[i] { y[i] } else { self.hi[i] };
         }
@@ -1066,7 +1108,7 @@ pub fn simulate(
     let schedule = Schedule::new(&plan, settings, omega1);
     let mut tr = TransientState::new(&schedule, &r.y);
     while tr.wants_more(&schedule) {
-        r.run(schedule.chunk_steps, n_p, |_, _| {})?;
+        r.run(schedule.chunk_steps, n_p, &mut Unobserved)?;
         tr.push(&schedule, &r.y);
     }
     let transient = tr.report(&schedule);
@@ -1075,28 +1117,19 @@ pub fn simulate(
     // Measurement window.
     let obs = Observables::new(train, omega1);
     let mut sums = WindowSums::new(&obs, &r.y, &table[r.j]);
-    let b = obs.backlash;
     let mut poincare = Vec::with_capacity((measure_tp / plan.sys_tp as u64 + 1) as usize);
     poincare.push(r.y);
     let tau0 = (settings.start_offset_tp * n_p + r.steps) as f64 * plan.h;
-    let mut hist = history;
-    let mut rows = 0u64;
+    let mut window = WindowObserver {
+        obs: &obs,
+        sums: &mut sums,
+        hist: history,
+        tau0,
+        h: plan.h,
+        rows: 0,
+    };
     for _ in 0..measure_tp / plan.sys_tp as u64 {
-        r.run(sys_steps, n_p, |y, ex| {
-            sums.states.push(y);
-            for s in 0..2 {
-                sums.sep[s] += (y[s].abs() <= b[s]) as u64;
-                sums.back[s] += (y[s] < -b[s]) as u64;
-            }
-            let w = obs.force(y, ex);
-            sums.forces.push(&w);
-            sums.dte.push(&obs.kinematic(y, ex));
-            if let Some(hst) = hist.as_deref_mut() {
-                rows += 1;
-                let tau = tau0 + rows as f64 * plan.h;
-                hst.row(&[tau, y[0], y[1], y[2], y[3], y[4], y[5], w[0], w[1]]);
-            }
-        })?;
+        r.run(sys_steps, n_p, &mut window)?;
         poincare.push(r.y);
     }
     let end = WindowEnd {

@@ -193,14 +193,23 @@ pub struct Modal {
     pub natural_frequencies: Vec<f64>,
 }
 
-/// Backlash function of paper eq. 9, branch-free:
-/// `f(q) = max(q - b, 0) + min(q + b, 0)` for half backlash `b >= 0`.
+/// Backlash function of paper eq. 9, branch-free, for half backlash
+/// `b >= 0`: `f(q) = q - clamp(q, -b, b)`, that is `q - b` above the gap,
+/// `q + b` below it and `0` inside.
+///
+/// The same bits as `max(q - b, 0) + min(q + b, 0)` for every non-NaN `q`
+/// (above the gap both are the one subtraction `q - b`, below it `q + b`,
+/// since `q - (-b)` rounds as `q + b`; inside both are `+0`), in three
+/// operations (min, max, subtraction) instead of five and with a shorter
+/// dependency chain. A NaN `q` gives NaN here (0 there): the divergence
+/// check ([`crate::analysis::response`]) sees the NaN state either way.
 #[inline(always)]
 pub fn backlash(q: f64, b: f64) -> f64 {
-    let up = q - b;
-    let lo = q + b;
-    // Written as compare-selects so LLVM emits maxsd/minsd without NaN fix-ups.
-    (if up > 0.0 { up } else { 0.0 }) + (if lo < 0.0 { lo } else { 0.0 })
+    // Written as compare-selects so LLVM emits minsd/maxsd without NaN
+    // fix-ups (a NaN `q` passes through both).
+    let c = if q > b { b } else { q };
+    let c = if c < -b { -b } else { c };
+    q - c
 }
 
 /// A two-stage train ready to simulate: teeth, dimensionless groups, the
@@ -377,12 +386,19 @@ pub fn fma_in_hardware() -> bool {
 /// in this order (`fma(a, b, c) = a b + c`):
 ///
 /// ```text
-/// shaft1 = fma(c13, q3', k13 q3)        shaft2 = fma(c23, q3', k23 q3)
-/// q1''   = fma(-ex0, f(q1), fma(-c11, q1', ex2 + shaft1))
-/// q2''   = fma(-ex3, f(q2), fma(-c22, q2', ex5 + shaft2))
-/// q3''   = fma(-k33, q3, fma(-c33, q3', fma(ex4, f(q2), fma(c32, q2',
-///              fma(ex1, f(q1), c31 q1')))))
+/// q1'' = fma(c13, q3', fma(-c11, q1', fma(-ex0, f(q1), fma(k13, q3, ex2))))
+/// q2'' = fma(c23, q3', fma(-c22, q2', fma(-ex3, f(q2), fma(k23, q3, ex5))))
+/// q3'' = fma(-c33, q3', fma(c32, q2', fma(c31, q1', fma(ex4, f(q2),
+///            fma(ex1, f(q1), -k33 q3)))))
 /// ```
+///
+/// The terms in the displacements come first and the velocities last:
+/// within an RK4 step the stage's displacements are known a stage before its
+/// velocities, so only the last two or three multiply-adds (4 cycles each)
+/// wait for the velocities, which the previous stage's accelerations give.
+/// That shortens the dependency chain of a step (the scalar path's speed)
+/// from about 27 to about 16 cycles per stage against the earlier order
+/// (shaft terms first, `c31 q1'` innermost), with the same operation count.
 ///
 /// Every path (this function, [`derivative_lanes`], the AVX-512 kernel)
 /// evaluates exactly these operations, so their results are bit-identical.
@@ -415,19 +431,24 @@ unsafe fn derivative_fma(c: &Coefficients, y: &[f64; 6], ex: &Excitation) -> [f6
 pub fn derivative_fused(c: &Coefficients, y: &[f64; 6], ex: &Excitation) -> [f64; 6] {
     let f1 = backlash(y[0], c.backlash[0]);
     let f2 = backlash(y[1], c.backlash[1]);
-    let shaft1 = c.c13.mul_add(y[5], c.k13 * y[2]);
-    let shaft2 = c.c23.mul_add(y[5], c.k23 * y[2]);
     [
         y[3],
         y[4],
         y[5],
-        (-ex[0]).mul_add(f1, (-c.c11).mul_add(y[3], ex[2] + shaft1)),
-        (-ex[3]).mul_add(f2, (-c.c22).mul_add(y[4], ex[5] + shaft2)),
-        (-c.k33).mul_add(
-            y[2],
-            (-c.c33).mul_add(
-                y[5],
-                ex[4].mul_add(f2, c.c32.mul_add(y[4], ex[1].mul_add(f1, c.c31 * y[3]))),
+        c.c13.mul_add(
+            y[5],
+            (-c.c11).mul_add(y[3], (-ex[0]).mul_add(f1, c.k13.mul_add(y[2], ex[2]))),
+        ),
+        c.c23.mul_add(
+            y[5],
+            (-c.c22).mul_add(y[4], (-ex[3]).mul_add(f2, c.k23.mul_add(y[2], ex[5]))),
+        ),
+        (-c.c33).mul_add(
+            y[5],
+            c.c32.mul_add(
+                y[4],
+                c.c31
+                    .mul_add(y[3], ex[4].mul_add(f2, ex[1].mul_add(f1, -c.k33 * y[2]))),
             ),
         ),
     ]
@@ -450,21 +471,30 @@ pub fn derivative_lanes<const L: usize>(
     for l in 0..L {
         let f1 = backlash(y[0][l], c.backlash[0]);
         let f2 = backlash(y[1][l], c.backlash[1]);
-        let shaft1 = c.c13.mul_add(y[5][l], c.k13 * y[2][l]);
-        let shaft2 = c.c23.mul_add(y[5][l], c.k23 * y[2][l]);
         d[0][l] = y[3][l];
         d[1][l] = y[4][l];
         d[2][l] = y[5][l];
-        d[3][l] = (-ex[0][l]).mul_add(f1, (-c.c11).mul_add(y[3][l], ex[2][l] + shaft1));
-        d[4][l] = (-ex[3][l]).mul_add(f2, (-c.c22).mul_add(y[4][l], ex[5][l] + shaft2));
-        d[5][l] = (-c.k33).mul_add(
-            y[2][l],
-            (-c.c33).mul_add(
-                y[5][l],
-                ex[4][l].mul_add(
-                    f2,
-                    c.c32
-                        .mul_add(y[4][l], ex[1][l].mul_add(f1, c.c31 * y[3][l])),
+        d[3][l] = c.c13.mul_add(
+            y[5][l],
+            (-c.c11).mul_add(
+                y[3][l],
+                (-ex[0][l]).mul_add(f1, c.k13.mul_add(y[2][l], ex[2][l])),
+            ),
+        );
+        d[4][l] = c.c23.mul_add(
+            y[5][l],
+            (-c.c22).mul_add(
+                y[4][l],
+                (-ex[3][l]).mul_add(f2, c.k23.mul_add(y[2][l], ex[5][l])),
+            ),
+        );
+        d[5][l] = (-c.c33).mul_add(
+            y[5][l],
+            c.c32.mul_add(
+                y[4][l],
+                c.c31.mul_add(
+                    y[3][l],
+                    ex[4][l].mul_add(f2, ex[1][l].mul_add(f1, -c.k33 * y[2][l])),
                 ),
             ),
         );
@@ -482,6 +512,52 @@ mod tests {
         assert_eq!(backlash(-1.0, 1.0), 0.0);
         assert_eq!(backlash(2.5, 1.0), 1.5);
         assert_eq!(backlash(-3.0, 1.0), -2.0);
+    }
+
+    /// `q - clamp(q, -b, b)` gives the bits of eq. 9 written with its two
+    /// branches, `max(q - b, 0) + min(q + b, 0)`, for every non-NaN `q`: at
+    /// the gap's edges, at signed zeros and infinities, at zero backlash,
+    /// and over a fixed-seed spread of magnitudes 1e-300 to 1e300 on both
+    /// sides.
+    #[test]
+    fn backlash_clamp_form_is_eq_9_bit_for_bit() {
+        let eq9 = |q: f64, b: f64| {
+            let (up, lo) = (q - b, q + b);
+            (if up > 0.0 { up } else { 0.0 }) + (if lo < 0.0 { lo } else { 0.0 })
+        };
+        let mut qs = vec![
+            0.0,
+            -0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MAX,
+            -f64::MAX,
+        ];
+        qs.extend([f64::MIN_POSITIVE, -f64::MIN_POSITIVE, 5e-324, -5e-324]);
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        for _ in 0..200_000 {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+            let m = 10f64.powf(-300.0 + 600.0 * u);
+            qs.push(if seed & 1 == 0 { m } else { -m });
+        }
+        for b in [0.0f64, 1.0, 0.37, 1.0 / 3.0, 1e-12, 1e12] {
+            let mut all = qs.clone();
+            for e in [b, -b] {
+                all.extend([e, e.next_up(), e.next_down(), 2.0 * e, 0.5 * e]);
+            }
+            for &q in &all {
+                assert_eq!(
+                    backlash(q, b).to_bits(),
+                    eq9(q, b).to_bits(),
+                    "q = {q:e}, b = {b:e}"
+                );
+            }
+        }
+        // A NaN passes through (eq. 9's selects would give 0).
+        assert!(backlash(f64::NAN, 1.0).is_nan());
     }
 
     /// The software `fma` (this test's own `derivative_fused`, compiled

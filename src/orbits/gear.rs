@@ -5,7 +5,7 @@
 use super::flow::{Family, Flow, Mat};
 use crate::analysis::response::{Plan, SimSettings, StepsPerPeriod, excitation_table};
 use crate::error::{Error, Result};
-use crate::model::{Coefficients, Excitation, GearTrain, derivative};
+use crate::model::{Coefficients, Excitation, GearTrain, derivative_fused};
 
 /// Slope of the backlash function `f(q) = max(q - b, 0) + min(q + b, 0)`:
 /// 1 in contact (`|q| > b`), 0 inside the gap and on its corners (the
@@ -59,9 +59,12 @@ impl Flow<6> for GearFlow {
     fn segments(&self) -> usize {
         self.sys_tp
     }
+    /// The model's fused derivative, inlined into each compiled copy of the
+    /// flow (the FMA copy runs the hardware's `fma`, the fallback the
+    /// software one: the same bits), without a feature check per stage.
     #[inline(always)]
     fn field(&self, j: usize, y: &[f64; 6]) -> [f64; 6] {
-        derivative(&self.c, y, &self.table[j % self.table.len()])
+        derivative_fused(&self.c, y, &self.table[j % self.table.len()])
     }
     #[inline(always)]
     fn jacobian(&self, j: usize, y: &[f64; 6]) -> Mat<6> {

@@ -20,9 +20,9 @@
 
 use core::arch::x86_64::{
     __m512d, __m512i, _CMP_LE_OQ, _CMP_LT_OQ, _mm512_abs_pd, _mm512_add_pd, _mm512_cmp_pd_mask,
-    _mm512_div_pd, _mm512_fmadd_pd, _mm512_fnmadd_pd, _mm512_loadu_epi64, _mm512_loadu_pd,
-    _mm512_mask_add_epi64, _mm512_max_pd, _mm512_min_pd, _mm512_mul_pd, _mm512_set1_epi64,
-    _mm512_set1_pd, _mm512_setzero_pd, _mm512_storeu_epi64, _mm512_storeu_pd, _mm512_sub_pd,
+    _mm512_fmadd_pd, _mm512_fnmadd_pd, _mm512_loadu_epi64, _mm512_loadu_pd, _mm512_mask_add_epi64,
+    _mm512_max_pd, _mm512_min_pd, _mm512_mul_pd, _mm512_set1_epi64, _mm512_set1_pd,
+    _mm512_setzero_pd, _mm512_storeu_epi64, _mm512_storeu_pd, _mm512_sub_pd,
 };
 
 use super::{LaneMoments, LaneRunner, LaneSums, OBSERVE_BLOCK};
@@ -46,15 +46,14 @@ fn st<const L: usize>(row: &mut [f64; L], v: __m512d) {
     unsafe { _mm512_storeu_pd(row.as_mut_ptr(), v) }
 }
 
-/// `model::backlash` per lane: `(if up > 0 { up } else { 0 }) + (if lo < 0
-/// { lo } else { 0 })`.
+/// `model::backlash` per lane: `q - max(-b, min(b, q))`, each
+/// `_mm512_min_pd(a, x)`/`_mm512_max_pd(a, x)` the scalar compare-select
+/// `if x > a { a } else { x }`/`if x < a { a } else { x }` (the second
+/// operand when either is NaN, as the scalar select).
 #[inline]
 #[target_feature(enable = "avx512f,fma")]
-fn backlash(q: __m512d, b: __m512d) -> __m512d {
-    let zero = _mm512_setzero_pd();
-    let up = _mm512_sub_pd(q, b);
-    let lo = _mm512_add_pd(q, b);
-    _mm512_add_pd(_mm512_max_pd(up, zero), _mm512_min_pd(lo, zero))
+fn backlash(q: __m512d, b: __m512d, neg_b: __m512d) -> __m512d {
+    _mm512_sub_pd(q, _mm512_max_pd(neg_b, _mm512_min_pd(b, q)))
 }
 
 /// The coefficients of `model::derivative_lanes`, broadcast.
@@ -66,10 +65,11 @@ struct Splat {
     c23: __m512d,
     k23: __m512d,
     c33: __m512d,
-    k33: __m512d,
+    neg_k33: __m512d,
     c31: __m512d,
     c32: __m512d,
     b: [__m512d; 2],
+    neg_b: [__m512d; 2],
 }
 
 impl Splat {
@@ -85,10 +85,11 @@ impl Splat {
             c23: s(c.c23),
             k23: s(c.k23),
             c33: s(c.c33),
-            k33: s(c.k33),
+            neg_k33: s(-c.k33),
             c31: s(c.c31),
             c32: s(c.c32),
             b: [s(c.backlash[0]), s(c.backlash[1])],
+            neg_b: [s(-c.backlash[0]), s(-c.backlash[1])],
         }
     }
 }
@@ -98,25 +99,35 @@ impl Splat {
 #[inline]
 #[target_feature(enable = "avx512f,fma")]
 fn derivative<const L: usize>(c: &Splat, y: &[__m512d; 6], ex: &[[f64; L]; 8]) -> [__m512d; 6] {
-    let (add, mul, fma, fnma) = (
-        _mm512_add_pd,
-        _mm512_mul_pd,
-        _mm512_fmadd_pd,
-        _mm512_fnmadd_pd,
+    let (mul, fma, fnma) = (_mm512_mul_pd, _mm512_fmadd_pd, _mm512_fnmadd_pd);
+    let f1 = backlash(y[0], c.b[0], c.neg_b[0]);
+    let f2 = backlash(y[1], c.b[1], c.neg_b[1]);
+    // fma(c13, q3', fma(-c11, q1', fma(-ex0, f1, fma(k13, q3, ex2))))
+    let d3 = fma(
+        c.c13,
+        y[5],
+        fnma(
+            c.c11,
+            y[3],
+            fnma(ld(&ex[0]), f1, fma(c.k13, y[2], ld(&ex[2]))),
+        ),
     );
-    let f1 = backlash(y[0], c.b[0]);
-    let f2 = backlash(y[1], c.b[1]);
-    let shaft1 = fma(c.c13, y[5], mul(c.k13, y[2]));
-    let shaft2 = fma(c.c23, y[5], mul(c.k23, y[2]));
-    let d3 = fnma(ld(&ex[0]), f1, fnma(c.c11, y[3], add(ld(&ex[2]), shaft1)));
-    let d4 = fnma(ld(&ex[3]), f2, fnma(c.c22, y[4], add(ld(&ex[5]), shaft2)));
-    // fma(-k33, q3, fma(-c33, q3', fma(ex4, f2, fma(c32, q2', fma(ex1, f1, c31 q1')))))
-    let d5 = mul(c.c31, y[3]);
+    let d4 = fma(
+        c.c23,
+        y[5],
+        fnma(
+            c.c22,
+            y[4],
+            fnma(ld(&ex[3]), f2, fma(c.k23, y[2], ld(&ex[5]))),
+        ),
+    );
+    // fma(-c33, q3', fma(c32, q2', fma(c31, q1', fma(ex4, f2, fma(ex1, f1, -k33 q3)))))
+    let d5 = mul(c.neg_k33, y[2]);
     let d5 = fma(ld(&ex[1]), f1, d5);
-    let d5 = fma(c.c32, y[4], d5);
     let d5 = fma(ld(&ex[4]), f2, d5);
+    let d5 = fma(c.c31, y[3], d5);
+    let d5 = fma(c.c32, y[4], d5);
     let d5 = fnma(c.c33, y[5], d5);
-    let d5 = fnma(c.k33, y[2], d5);
     [y[3], y[4], y[5], d3, d4, d5]
 }
 
@@ -145,7 +156,7 @@ fn push_block<const N: usize, const L: usize>(
         let x = x(t);
         let d = _mm512_sub_pd(x, shift);
         sum = _mm512_add_pd(sum, d);
-        sum_sq = _mm512_add_pd(sum_sq, _mm512_mul_pd(d, d));
+        sum_sq = _mm512_fmadd_pd(d, d, sum_sq);
         // `if x < lo { x } else { lo }` and `if x > hi { x } else { hi }`.
         lo = _mm512_min_pd(x, lo);
         hi = _mm512_max_pd(x, hi);
@@ -168,8 +179,9 @@ fn observe_block<const L: usize>(
     ys: &[[__m512d; 6]],
     rows: &[usize],
     table: &[[[f64; L]; 8]],
+    imposed: &[[[f64; L]; 2]],
 ) {
-    let (add, sub, mul, div) = (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd, _mm512_div_pd);
+    let (add, mul) = (_mm512_add_pd, _mm512_mul_pd);
     let splat = |x: f64| _mm512_set1_pd(x);
     let n = ys.len();
     debug_assert_eq!(rows.len(), n);
@@ -203,21 +215,18 @@ fn observe_block<const L: usize>(
     }
     for g in 0..2 {
         // ex6 f(q1) + dw1 q1', ex7 f(q2) + dw2 q2'
-        let (bg, dw) = (splat(b[g]), splat(s.obs.dw[g]));
+        let (bg, minus_bg, dw) = (splat(b[g]), splat(-b[g]), splat(s.obs.dw[g]));
         push_block(&mut s.forces, g, n, |t| {
             let y = &ys[t];
             add(
-                mul(ld(&table[rows[t]][6 + g]), backlash(y[g], bg)),
+                mul(ld(&table[rows[t]][6 + g]), backlash(y[g], bg, minus_bg)),
                 mul(dw, y[3 + g]),
             )
         });
-        // q1 + (ex2 - F1) / Omega1^2, q2 + (ex5 - F2) / Omega2^2
-        let (load, omega_sq) = (splat(s.obs.load[g]), splat(s.obs.omega_sq[g]));
+        // q1 + (ex2 - F1) / Omega1^2, q2 + (ex5 - F2) / Omega2^2, the
+        // quotients from the runner's table of them.
         push_block(&mut s.dte, g, n, |t| {
-            add(
-                ys[t][g],
-                div(sub(ld(&table[rows[t]][2 + 3 * g]), load), omega_sq),
-            )
+            add(ys[t][g], ld(&imposed[rows[t]][g]))
         });
     }
 }
@@ -275,7 +284,7 @@ pub(super) unsafe fn advance<const L: usize, const OBSERVE: bool>(
                 ys[t] = y;
                 rows[t] = j;
             }
-            observe_block(sums, &ys[..m], &rows[..m], r.table);
+            observe_block(sums, &ys[..m], &rows[..m], r.table, r.imposed);
             left -= m as u64;
         }
     } else {
