@@ -154,8 +154,14 @@ pub struct SizingLoop {
     pub outcome: String,
 }
 
-/// Largest number of re-sizings with the model's `K_v` per candidate.
-pub const MAX_LOOP_SIZINGS: usize = 8;
+/// Largest number of re-sizings with the model's `K_v` per candidate. On
+/// heavy sets whose teeth separate over much of the band the model's `K_v`
+/// rises a little with each growth of the geometry (0.1-0.2 per step), so
+/// the loop creeps to its end in face-width steps of 0.5 mm: the EV
+/// reducer's 22/28/20/40 takes 8-9 re-sizings, which the earlier bound of 8
+/// cut off or not depending on rounding. Every re-sizing costs one band
+/// evaluation; the geometry only grows, so the loop ends anyway.
+pub const MAX_LOOP_SIZINGS: usize = 16;
 /// Largest number of full checks per candidate in the loop (the final
 /// geometry always gets one).
 pub const MAX_LOOP_CHECKS: usize = 3;
