@@ -561,10 +561,9 @@ struct LaneRunner<'a, const L: usize> {
     c: Coefficients,
     h: f64,
     table: &'a [[[f64; L]; 8]],
-    /// The imposed error of each row and lane, `(x_i - F_i) / Omega_i^2`
-    /// ([`Observables::kinematic`] without its `q_i`): computed once per
-    /// row here instead of at every window step, the same operations on the
-    /// same values, so the same bits.
+    /// The imposed error of each row and lane ([`Observables::imposed`]):
+    /// computed once per row here instead of at every window step, the same
+    /// operations on the same values, so the same bits.
     imposed: &'a [[[f64; L]; 2]],
     /// Half-step index into the table (even: at a full step).
     j: usize,
@@ -923,9 +922,9 @@ fn run_group<const L: usize>(
     let imposed: Vec<[[f64; L]; 2]> = table
         .iter()
         .map(|row| {
-            core::array::from_fn(|s| {
-                core::array::from_fn(|l| (row[2 + 3 * s][l] - obs.load[s]) / obs.omega_sq[s])
-            })
+            let e: [[f64; 2]; L] =
+                core::array::from_fn(|l| obs.imposed(&core::array::from_fn(|c| row[c][l])));
+            core::array::from_fn(|s| core::array::from_fn(|l| e[l][s]))
         })
         .collect();
     let mut y = [[0.0; L]; 6];

@@ -1182,9 +1182,18 @@ impl Observables {
     /// from the table's load-plus-error column `x_i = F_i + e_i Omega_i^2 cos(2 pi psi_i)`.
     #[inline(always)]
     pub(crate) fn kinematic(&self, y: &[f64; 6], ex: &Excitation) -> [f64; 2] {
+        let e = self.imposed(ex);
+        [y[0] + e[0], y[1] + e[1]]
+    }
+
+    /// The imposed error `e_i cos(2 pi psi_i) = (x_i - F_i) / Omega_i^2` of
+    /// the excitation row `ex` (the part of [`Self::kinematic`] that does
+    /// not depend on the state; the lane kernels tabulate it per row).
+    #[inline(always)]
+    pub(crate) fn imposed(&self, ex: &Excitation) -> [f64; 2] {
         [
-            y[0] + (ex[2] - self.load[0]) / self.omega_sq[0],
-            y[1] + (ex[5] - self.load[1]) / self.omega_sq[1],
+            (ex[2] - self.load[0]) / self.omega_sq[0],
+            (ex[5] - self.load[1]) / self.omega_sq[1],
         ]
     }
 }

@@ -159,8 +159,9 @@ pub struct SizingLoop {
 /// rises a little with each growth of the geometry (0.1-0.2 per step), so
 /// the loop creeps to its end in face-width steps of 0.5 mm: the EV
 /// reducer's 22/28/20/40 takes 8-9 re-sizings, which the earlier bound of 8
-/// cut off or not depending on rounding. Every re-sizing costs one band
-/// evaluation; the geometry only grows, so the loop ends anyway.
+/// cut off or not depending on rounding. Every re-sizing costs one
+/// [`band_loads`] (the coarse and the dense line); the geometry only
+/// grows, so the loop ends anyway.
 pub const MAX_LOOP_SIZINGS: usize = 16;
 /// Largest number of full checks per candidate in the loop (the final
 /// geometry always gets one).
