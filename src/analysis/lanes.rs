@@ -20,10 +20,13 @@
 //! every lane width and instruction set (asserted by `tests/lanes.rs`).
 //!
 //! **Dispatch.** The generic kernel is compiled for AVX2 and for the
-//! baseline (SSE2); the 8-lane kernel for AVX-512F is written with
-//! intrinsics in `lanes/avx512.rs` (compiled from the generic code, LLVM turned its
+//! baseline (SSE2); the 4- and 8-lane kernels for AVX2 are written with
+//! intrinsics in `lanes/avx2.rs` (the generic code compiled for AVX2 spilled
+//! stage values on the RK4 dependency chain; AVX2 machines run 1- and 2-lane
+//! groups in the generic kernel), the 8-lane kernel for AVX-512F in
+//! `lanes/avx512.rs` (compiled from the generic code, LLVM turned its
 //! loops into masked gathers and scatters, four times slower than AVX2), and
-//! AVX-512F machines run 4-lane and 1-lane groups in the AVX2 kernel.
+//! AVX-512F machines run narrower groups in the generic AVX2 kernel.
 //! [`Isa::detect`] picks the widest instruction set the CPU has at run time;
 //! other architectures get the baseline only. The AVX2 and AVX-512 kernels
 //! are compiled with FMA (required by `Isa::is_supported`), the baseline one
@@ -41,6 +44,8 @@
 // those of the scalar path.
 #![allow(clippy::needless_range_loop)]
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
 #[cfg(target_arch = "x86_64")]
 mod avx512;
 
@@ -107,13 +112,15 @@ impl Isa {
 
     /// Lane count of the full groups [`group_sizes`] forms for this
     /// instruction set (simulations per kernel call): 8 for AVX-512F (one
-    /// register per state) and AVX2 (two registers per state still hide
-    /// more of the RK4 latency than one), 4 for the baseline, whose 16
-    /// two-lane registers spill at 8 lanes (BENCHMARKS.md).
+    /// register per state); 4 for AVX2, whose 8-lane kernel (two registers
+    /// per state) took as long per simulation-step as the 4-lane one on a
+    /// Zen 3 core, so smaller groups cost nothing there and leave fewer
+    /// finished lanes riding along; 4 for the baseline, whose 16 two-lane
+    /// registers spill at 8 lanes (BENCHMARKS.md).
     pub fn lanes(self) -> usize {
         match self {
-            Isa::Baseline => 4,
-            Isa::Avx2 | Isa::Avx512 => 8,
+            Isa::Baseline | Isa::Avx2 => 4,
+            Isa::Avx512 => 8,
         }
     }
 }
@@ -683,6 +690,9 @@ fn dispatch<const L: usize, const OBSERVE: bool>(
         // SAFETY: as above (`Isa::is_supported` requires AVX2 with AVX-512F).
         #[cfg(target_arch = "x86_64")]
         Isa::Avx512 => unsafe { advance_avx2::<L, OBSERVE>(r, n, sums) },
+        // SAFETY: as above (`avx2::advance` takes 4 or 8 lanes).
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 if L == 4 || L == 8 => unsafe { avx2::advance::<L, OBSERVE>(r, n, sums) },
         // SAFETY: as above.
         #[cfg(target_arch = "x86_64")]
         Isa::Avx2 => unsafe { advance_avx2::<L, OBSERVE>(r, n, sums) },
