@@ -25,8 +25,8 @@ pub const NS_PER_STEP: f64 = 36.0;
 
 /// Measured cost of one simulation-step in the full lane groups of `isa`,
 /// ns, single thread (BENCHMARKS.md, issue 10: AVX-512F 8 lanes 6.5 ns on
-/// Zen 5; AVX2 8 lanes 8.3 ns on Zen 5 and 13.8 ns on Zen 2; the baseline's
-/// 4 lanes 18-22 ns). The lower end of the time estimate (bulk work, all
+/// Zen 5; AVX2 8 lanes 8.3 ns on Zen 5 and 13.8 ns on Zen 2, 4 lanes by
+/// hand 8.1-9.7 ns on Zen 3; the baseline's 4 lanes 12-22 ns). The lower end of the time estimate (bulk work, all
 /// in lanes); like [`NS_PER_STEP`] only for display.
 pub fn ns_per_lane_step(isa: Isa) -> f64 {
     match isa {

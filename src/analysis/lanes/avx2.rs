@@ -13,10 +13,13 @@
 //! volatile accesses, which the allocator cannot keep in registers: it
 //! keeps the stage values and the derivative's temporaries there, and the
 //! loads of the others issue early, off the chain. Each RK4 stage is done
-//! quad by quad. On a Zen 3 core this made the 4-lane step about 20 % and
-//! the 8-lane step about 15 % faster than the generic kernel
-//! (BENCHMARKS.md, issue 10, eighth step); the same code without the
-//! volatile accesses was slower than the generic kernel.
+//! quad by quad. On a Zen 3 core this made the 4-lane step about 17 %
+//! faster than the generic kernel (BENCHMARKS.md, issue 10, eighth step);
+//! the 8-lane step gained 0-18 % in noisy runs and still takes twice the
+//! 4-lane one (bound by the loads of coefficients and slots, about two per
+//! cycle), which is why AVX2 groups hold 4 lanes ([`super::Isa::lanes`]).
+//! The same code without the volatile accesses was slower than the generic
+//! kernel.
 //!
 //! Exact: each intrinsic is the IEEE operation of the scalar expression it
 //! replaces, in the scalar path's order, as in `avx512.rs`
