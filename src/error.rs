@@ -41,8 +41,9 @@ pub enum Error {
     },
     /// The integration produced a non-finite or exploding state.
     #[error(
-        "integration diverged at tau = {tau:.6} (step {step}): state is not finite or exceeds {limit:e}; \
-         reduce the step (steps_per_period) or check the design's damping and load"
+        "integration diverged{point} at tau = {tau:.6} (step {step}): state is not finite or exceeds {limit:e}; \
+         reduce the step (steps_per_period) or check the design's damping and load",
+        point = operating_point(.at)
     )]
     Diverged {
         /// Dimensionless time where divergence was detected.
@@ -51,12 +52,25 @@ pub enum Error {
         step: u64,
         /// The magnitude limit that was exceeded.
         limit: f64,
+        /// `[Omega1, phi2]` of the simulation that diverged (dimensionless
+        /// stage-1 mesh frequency, stage-2 phasing in cycles), when the
+        /// integrator was given one ([`Error::at_point`]).
+        at: Option<[f64; 2]>,
     },
 }
 
 /// Longest echo of a user's value (or of one line of a parser message) in
 /// an error, characters: a million-element array is not repeated back.
 pub const MAX_ECHO_CHARS: usize = 240;
+
+/// " for Omega1 = .., phi2 = .." of a divergence with its operating point,
+/// else nothing.
+fn operating_point(at: &Option<[f64; 2]>) -> String {
+    match at {
+        Some([w, p]) => format!(" for Omega1 = {w}, phi2 = {p}"),
+        None => String::new(),
+    }
+}
 
 /// `text` cut to `max` characters, with the full length said.
 pub fn shorten(text: &str, max: usize) -> String {
@@ -98,6 +112,27 @@ impl Error {
         Error::Parse {
             path: path.into(),
             message: lines.join("\n"),
+        }
+    }
+
+    /// This error with the operating point of the simulation it came from:
+    /// a [`Error::Diverged`] without one gets `[omega1, phi2]` (Omega1
+    /// dimensionless, phi2 in cycles), so the user learns which speed and
+    /// phasing to look at; every other error is returned unchanged.
+    pub fn at_point(self, omega1: f64, phi2: f64) -> Self {
+        match self {
+            Error::Diverged {
+                tau,
+                step,
+                limit,
+                at: None,
+            } => Error::Diverged {
+                tau,
+                step,
+                limit,
+                at: Some([omega1, phi2]),
+            },
+            e => e,
         }
     }
 

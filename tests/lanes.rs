@@ -203,6 +203,13 @@ fn diverging_lanes_report_the_scalar_error() {
         .map(|(&p, y0)| simulate(&t, 0.9, p, &fixed(10, 10, 100), y0, None))
         .collect();
     assert!(r[0].is_ok() && r[1].is_err() && r[3].is_err() && r[4].is_ok());
+    // The error names the simulation's operating point (the lanes give the
+    // same errors, checked above).
+    let msg = r[3].as_ref().unwrap_err().to_string();
+    assert!(
+        msg.starts_with("integration diverged for Omega1 = 0.9, phi2 = 0.3 at tau = "),
+        "{msg}"
+    );
 
     // Negative damping: every lane grows, and the lanes cross the
     // divergence limit at different steps (checked every Tp).

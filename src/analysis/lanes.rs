@@ -878,7 +878,11 @@ fn run_lanes<const L: usize>(
         w = width(jobs.len());
     }
     out.into_iter()
-        .map(|o| o.expect("every simulation has a result"))
+        .zip(phis)
+        .map(|(o, &p)| {
+            o.expect("every simulation has a result")
+                .map_err(|e| e.at_point(omega1, p))
+        })
         .collect()
 }
 

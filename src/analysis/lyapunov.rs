@@ -117,6 +117,7 @@ fn diverged(t: f64, step: u64) -> Error {
         tau: t,
         step,
         limit: f64::MAX,
+        at: None,
     }
 }
 

@@ -531,6 +531,7 @@ pub(crate) fn check_finite(y: &[f64; 6], tau: f64, step: u64) -> Result<()> {
             tau,
             step,
             limit: DIVERGENCE_LIMIT,
+            at: None,
         })
     }
 }
@@ -1077,8 +1078,21 @@ pub fn run_table(
 
 /// Simulate `train` at `(omega1, phi2)` from state `y0` (tau = 0) and return
 /// the steady-state measures. `history`, when given, receives every step of
-/// the measurement window.
+/// the measurement window. A divergence error ([`Error::Diverged`]) names
+/// `omega1` and `phi2`.
 pub fn simulate(
+    train: &GearTrain,
+    omega1: f64,
+    phi2: f64,
+    settings: &SimSettings,
+    y0: &[f64; 6],
+    history: Option<&mut dyn HistorySink>,
+) -> Result<Response> {
+    simulate_here(train, omega1, phi2, settings, y0, history).map_err(|e| e.at_point(omega1, phi2))
+}
+
+/// [`simulate`] without the operating point in a divergence error.
+fn simulate_here(
     train: &GearTrain,
     omega1: f64,
     phi2: f64,
@@ -1268,6 +1282,7 @@ pub(crate) fn response_of(
             tau: steps as f64 * plan.h,
             step: steps,
             limit: DIVERGENCE_LIMIT,
+            at: None,
         });
     }
     Ok(Response {

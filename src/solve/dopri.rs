@@ -141,6 +141,7 @@ impl DoPri {
                     tau: t,
                     step: steps,
                     limit: self.settings.max_steps as f64,
+                    at: None,
                 });
             }
             let last = t + self.h >= t1;
@@ -181,6 +182,7 @@ impl DoPri {
                     tau: t,
                     step: steps,
                     limit: f64::MAX,
+                    at: None,
                 });
             }
             let factor = (0.9 * err.powf(-0.2)).clamp(0.2, 5.0);
@@ -200,6 +202,7 @@ impl DoPri {
                         tau: t,
                         step: steps,
                         limit: self.h,
+                        at: None,
                     });
                 }
             }
