@@ -42,7 +42,8 @@ pub enum Error {
     /// The integration produced a non-finite or exploding state.
     #[error(
         "integration diverged{point} at tau = {tau:.6} (step {step}): state is not finite or exceeds {limit:e}; \
-         reduce the step (steps_per_period) or check the design's damping and load",
+         reduce the step (steps_per_period); if it diverges at the same tau with a finer step, the model's \
+         response grows without bound there: check the design's damping, load and error amplitudes",
         point = operating_point(.at)
     )]
     Diverged {

@@ -16,8 +16,9 @@
 //! quad by quad. On a Zen 3 core this made the 4-lane step about 17 %
 //! faster than the generic kernel (BENCHMARKS.md, issue 10, eighth step);
 //! the 8-lane step gained 0-18 % in noisy runs and still takes twice the
-//! 4-lane one (bound by the loads of coefficients and slots, about two per
-//! cycle), which is why AVX2 groups hold 4 lanes ([`super::Isa::lanes`]).
+//! 4-lane one (bound by the loads of coefficients and slots, about 1.7 per
+//! cycle on that core), which is why AVX2 groups hold 4 lanes
+//! ([`super::Isa::lanes`]).
 //! The same code without the volatile accesses was slower than the generic
 //! kernel.
 //!
