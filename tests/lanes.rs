@@ -364,7 +364,10 @@ fn continuation_sweeps_in_lanes_equal_the_scalar_sweeps() {
         &|_| {},
     );
     assert_eq!(format!("{a:?}"), format!("{b:?}"));
-    assert!(a.is_err());
+    // Every phasing diverges; the error is that of the first in output
+    // order, in both paths, whatever the threads did first.
+    let e = a.unwrap_err().to_string();
+    assert!(e.contains("for Omega1 = 1.1, phi2 = 0 at"), "{e}");
 }
 
 #[test]

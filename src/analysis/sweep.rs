@@ -227,7 +227,10 @@ fn sweep_with(
             .iter()
             .flat_map(|&p| omegas.iter().map(move |&w| (p, w)))
             .collect();
-        return points
+        // Collected in output order first, so that the error is that of
+        // the first failing point in output order (rayon's collect into a
+        // `Result` returns whichever error it met first), as in the lanes.
+        let rs: Vec<Result<SweepPoint>> = points
             .par_iter()
             .map(|&(p, w)| {
                 let r = simulate(train, w, p, settings, y0, None)?;
@@ -235,8 +238,11 @@ fn sweep_with(
                 Ok(SweepPoint::new(&r, Direction::Independent))
             })
             .collect();
+        return rs.into_iter().collect();
     }
-    let per_phi: Vec<Vec<SweepPoint>> = phis
+    // The error is that of the first failing phasing in output order, as
+    // in the lanes (collected in order first, see above).
+    let per_phi: Vec<Result<Vec<SweepPoint>>> = phis
         .par_iter()
         .map(|&p| {
             let mut start = *y0;
@@ -248,7 +254,8 @@ fn sweep_with(
             }
             Ok(out)
         })
-        .collect::<Result<_>>()?;
+        .collect();
+    let per_phi: Vec<Vec<SweepPoint>> = per_phi.into_iter().collect::<Result<_>>()?;
     Ok(per_phi.into_iter().flatten().collect())
 }
 
