@@ -15,6 +15,7 @@ pub mod geometry;
 pub mod input;
 pub mod model;
 pub mod orbits;
+pub mod par;
 pub mod phasing;
 pub mod plausibility;
 pub mod rating;

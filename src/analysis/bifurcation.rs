@@ -7,6 +7,7 @@ use super::response::{Period, SimSettings, simulate};
 use super::sweep::Progress;
 use crate::error::{Error, Result};
 use crate::model::GearTrain;
+use crate::par::try_map_in_order;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -134,10 +135,8 @@ pub fn bifurcation(
         vec![1; values.len()]
     };
     let starts = lanes::group_starts(&sizes);
-    let groups: Vec<Vec<BifurcationPoint>> = starts
-        .par_iter()
-        .zip(&sizes)
-        .map(|(&first, &n)| {
+    let groups: Vec<Vec<BifurcationPoint>> =
+        try_map_in_order(starts.par_iter().zip(&sizes), |(&first, &n)| {
             let vals = &values[first..first + n];
             let runs = vals
                 .iter()
@@ -156,8 +155,7 @@ pub fn bifurcation(
                 .zip(results)
                 .map(|((&v, (t, w, p)), r)| point_of(v, t, *w, *p, &r?, s, progress))
                 .collect::<Result<Vec<_>>>()
-        })
-        .collect::<Result<_>>()?;
+        })?;
     Ok(groups.into_iter().flatten().collect())
 }
 
@@ -210,16 +208,13 @@ pub fn bifurcation_scalar(
         return Err(Error::invalid("points", 0, "an integer >= 1"));
     }
     let sys_tp = train.phasing().system_period_mesh_cycles;
-    values
-        .par_iter()
-        .map(|&v| {
-            let (t, w, p) = param.apply(train, s.omega1, s.phi2, v)?;
-            let sim = SimSettings {
-                measure_periods: s.points.saturating_mul(sys_tp),
-                ..s.sim
-            };
-            let r = simulate(&t, w, p, &sim, y0, None)?;
-            point_of(v, &t, w, p, &r, s, progress)
-        })
-        .collect()
+    try_map_in_order(values.par_iter(), |&v| {
+        let (t, w, p) = param.apply(train, s.omega1, s.phi2, v)?;
+        let sim = SimSettings {
+            measure_periods: s.points.saturating_mul(sys_tp),
+            ..s.sim
+        };
+        let r = simulate(&t, w, p, &sim, y0, None)?;
+        point_of(v, &t, w, p, &r, s, progress)
+    })
 }

@@ -16,6 +16,7 @@ use super::lanes::{self, Isa};
 use super::response::{Dofs, Period, Response, SimSettings, simulate};
 use crate::error::{Error, Result};
 use crate::model::GearTrain;
+use crate::par::try_map_in_order;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -227,35 +228,26 @@ fn sweep_with(
             .iter()
             .flat_map(|&p| omegas.iter().map(move |&w| (p, w)))
             .collect();
-        // Collected in output order first, so that the error is that of
-        // the first failing point in output order (rayon's collect into a
-        // `Result` returns whichever error it met first), as in the lanes.
-        let rs: Vec<Result<SweepPoint>> = points
-            .par_iter()
-            .map(|&(p, w)| {
-                let r = simulate(train, w, p, settings, y0, None)?;
-                progress(1);
-                Ok(SweepPoint::new(&r, Direction::Independent))
-            })
-            .collect();
-        return rs.into_iter().collect();
+        // The error is that of the first failing point in output order,
+        // as in the lanes.
+        return try_map_in_order(points.par_iter(), |&(p, w)| {
+            let r = simulate(train, w, p, settings, y0, None)?;
+            progress(1);
+            Ok(SweepPoint::new(&r, Direction::Independent))
+        });
     }
     // The error is that of the first failing phasing in output order, as
-    // in the lanes (collected in order first, see above).
-    let per_phi: Vec<Result<Vec<SweepPoint>>> = phis
-        .par_iter()
-        .map(|&p| {
-            let mut start = *y0;
-            let mut out = Vec::new();
-            for &d in mode.directions() {
-                let (points, last) = line(train, omegas, p, d, settings, &start, progress)?;
-                start = last;
-                out.extend(points);
-            }
-            Ok(out)
-        })
-        .collect();
-    let per_phi: Vec<Vec<SweepPoint>> = per_phi.into_iter().collect::<Result<_>>()?;
+    // in the lanes.
+    let per_phi = try_map_in_order(phis.par_iter(), |&p| {
+        let mut start = *y0;
+        let mut out = Vec::new();
+        for &d in mode.directions() {
+            let (points, last) = line(train, omegas, p, d, settings, &start, progress)?;
+            start = last;
+            out.extend(points);
+        }
+        Ok(out)
+    })?;
     Ok(per_phi.into_iter().flatten().collect())
 }
 
@@ -284,9 +276,8 @@ fn independent_lanes(
             })
         })
         .collect();
-    let results: Vec<Vec<Result<Response>>> = groups
-        .par_iter()
-        .map(|&(i, start, n)| {
+    let results: Vec<Vec<Result<Response>>> =
+        try_map_in_order(groups.par_iter(), |&(i, start, n)| {
             let r = lanes::simulate_group(
                 train,
                 omegas[i],
@@ -297,8 +288,7 @@ fn independent_lanes(
             );
             progress(n as u64);
             r
-        })
-        .collect::<Result<_>>()?;
+        })?;
     let mut slots: Vec<Option<Result<Response>>> =
         (0..omegas.len() * phis.len()).map(|_| None).collect();
     for (&(i, start, _), rs) in groups.iter().zip(results) {
@@ -337,10 +327,8 @@ fn continuation_lanes(
     // order (as in `sweep_scalar`): once a phasing has failed, the lines
     // after it stop, those before it run on.
     let first_failed = std::sync::atomic::AtomicUsize::new(usize::MAX);
-    let per_group: Vec<Vec<Result<Vec<SweepPoint>>>> = starts
-        .par_iter()
-        .zip(&sizes)
-        .map(|(&first, &n)| {
+    let per_group: Vec<Vec<Result<Vec<SweepPoint>>>> =
+        try_map_in_order(starts.par_iter().zip(&sizes), |(&first, &n)| {
             let group = &phis[first..first + n];
             let mut lines: Vec<Result<Vec<SweepPoint>>> = (0..n).map(|_| Ok(Vec::new())).collect();
             let mut state = vec![*y0; n];
@@ -379,8 +367,7 @@ fn continuation_lanes(
                 }
             }
             Ok(lines)
-        })
-        .collect::<Result<_>>()?;
+        })?;
     // Lines before the first failure ran to the end; those after it may
     // have stopped early, but the error comes first.
     let mut out = Vec::with_capacity(phis.len() * omegas.len() * mode.directions().len());

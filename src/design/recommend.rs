@@ -29,6 +29,7 @@ use crate::error::{Error, Result};
 use crate::input::{Design, DesignForm, LimitsSpec, PhysicalSpec};
 use crate::model::GearTrain;
 use crate::model::build::{settings_from, train_from_design};
+use crate::par::try_map_in_order;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -750,14 +751,11 @@ impl<'a> Prepared<'a> {
     /// Estimated RK4 steps of analysing each set of the first selection
     /// (one check of its first sizing; the sizing loop may add more).
     pub fn costs(&self) -> Result<Vec<f64>> {
-        self.chosen
-            .par_iter()
-            .map(|(set, sizes, _)| {
-                let design = candidate_design(self.base, set, sizes)?;
-                let train = train_from_design(&design)?;
-                Ok(super::check::check_work(&design, &train, &self.settings, 1)?.steps as f64)
-            })
-            .collect()
+        try_map_in_order(self.chosen.par_iter(), |(set, sizes, _)| {
+            let design = candidate_design(self.base, set, sizes)?;
+            let train = train_from_design(&design)?;
+            Ok(super::check::check_work(&design, &train, &self.settings, 1)?.steps as f64)
+        })
     }
 
     fn size_sets(&self, kv: [SizingKv; 2]) -> Result<(Vec<Feasible>, Vec<Dropped>)> {
@@ -765,9 +763,8 @@ impl<'a> Prepared<'a> {
         let DesignForm::Physical(p) = &base.form else {
             unreachable!("checked in Prepared::new")
         };
-        let outcomes: Vec<(usize, SizeResult)> = self.bounds[..self.n_size]
-            .par_iter()
-            .map(|&(_, i)| {
+        let outcomes: Vec<(usize, SizeResult)> =
+            try_map_in_order(self.bounds[..self.n_size].par_iter(), |&(_, i)| {
                 let set = &self.sets[i];
                 Ok((
                     i,
@@ -781,8 +778,7 @@ impl<'a> Prepared<'a> {
                         },
                     },
                 ))
-            })
-            .collect::<Result<_>>()?;
+            })?;
         let mut feasible = Vec::new();
         let mut dropped = Vec::new();
         for (i, outcome) in outcomes {
@@ -829,9 +825,9 @@ impl<'a> Prepared<'a> {
 
     fn analyse_sets(&self, chosen: &[Feasible], progress: Progress) -> Result<Vec<Analysed>> {
         let (base, settings) = (self.base, &self.settings);
-        chosen
-            .par_iter()
-            .map(|(set, sizes, mass)| -> Result<Analysed> {
+        try_map_in_order(
+            chosen.par_iter(),
+            |(set, sizes, mass)| -> Result<Analysed> {
                 // The sets share the pool: their sweeps form fuller lane
                 // groups while several are in flight.
                 let _job = crate::analysis::lanes::OuterJob::start();
@@ -867,8 +863,8 @@ impl<'a> Prepared<'a> {
                     check,
                     sizing_loop,
                 })
-            })
-            .collect()
+            },
+        )
     }
 
     /// The candidate of set `f` from its analysis.

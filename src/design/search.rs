@@ -12,6 +12,7 @@ use super::objective::{BandEval, BandObjective};
 use crate::analysis::sweep::Progress;
 use crate::error::{Error, Result};
 use crate::model::GearTrain;
+use crate::par::try_map_in_order;
 use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
 use rayon::prelude::*;
@@ -194,7 +195,7 @@ pub fn optimise_periodic(
         return Err(Error::invalid("period", period, "a number > 0"));
     }
     let xs = periodic_grid(period, s.grid_points);
-    let values: Vec<f64> = xs.par_iter().map(|&x| f(x)).collect::<Result<_>>()?;
+    let values = try_map_in_order(xs.par_iter(), |&x| f(x))?;
     optimise_periodic_from(f, period, s, &values)
 }
 
@@ -213,7 +214,7 @@ pub fn optimise_periodic_from(
     s: &SearchSettings,
     values: &[f64],
 ) -> Result<PeriodicOptimum> {
-    let batch = |xs: &[f64]| xs.par_iter().map(|&x| f(x)).collect::<Result<Vec<f64>>>();
+    let batch = |xs: &[f64]| try_map_in_order(xs.par_iter(), |&x| f(x));
     optimise_periodic_batched(&batch, period, s, values)
 }
 

@@ -66,6 +66,7 @@ use crate::error::Result;
 use crate::model::GearTrain;
 use crate::orbits::flow::{advance, advance_variational};
 use crate::orbits::{GearFlow, Method, ShootingSettings, is_stable, multipliers, shoot};
+use crate::par::try_map_in_order;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -560,16 +561,13 @@ pub fn sweep_orbits(
             let rest: Vec<usize> = (0..active.len()).filter(|&i| orbits[i].is_none()).collect();
             let sizes = lanes::group_sizes(rest.len(), isa, threads);
             let firsts = lanes::group_starts(&sizes);
-            let sims: Vec<Vec<Result<Response>>> = firsts
-                .par_iter()
-                .zip(&sizes)
-                .map(|(&first, &m)| {
+            let sims: Vec<Vec<Result<Response>>> =
+                try_map_in_order(firsts.par_iter().zip(&sizes), |(&first, &m)| {
                     let idx = &rest[first..first + m];
                     let ps: Vec<f64> = idx.iter().map(|&i| phis[active[i]]).collect();
                     let ys: Vec<[f64; 6]> = idx.iter().map(|&i| starts[i]).collect();
                     lanes::simulate_group(train, w, &ps, settings, &ys, isa)
-                })
-                .collect::<Result<_>>()?;
+                })?;
             let mut sims = sims.into_iter().flatten();
             for (i, (&k, orbit)) in active.iter().zip(orbits).enumerate() {
                 let (r, source) = match orbit {
