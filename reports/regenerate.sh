@@ -10,6 +10,7 @@ bin=target/release/gearopt
 $bin recommend --ratio 2.57 --out reports/recommendation.md --quiet
 $bin report designs/ev-reducer.toml --out reports/ev-reducer-review.md --quiet
 $bin report designs/paper-table2.toml --out reports/paper-table2-review.md --quiet
+$bin report designs/paper-chaos.toml --out reports/paper-chaos-review.md --quiet
 $bin reproduce --out reports/paper --quiet
 # A small ratio catalogue (5 ratios, 3 + 1 sets each: about 10 minutes).
 $bin study --ratios 2.0:4.0:0.5 --pool 3 --references 1 --top 1 --out reports/study --quiet

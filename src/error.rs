@@ -53,11 +53,22 @@ pub enum Error {
         step: u64,
         /// The magnitude limit that was exceeded.
         limit: f64,
-        /// `[Omega1, phi2]` of the simulation that diverged (dimensionless
-        /// stage-1 mesh frequency, stage-2 phasing in cycles), when the
-        /// integrator was given one ([`Error::at_point`]).
-        at: Option<[f64; 2]>,
+        /// The simulation that diverged, when the integrator was given it
+        /// ([`Error::at_point`]).
+        at: Option<Box<Origin>>,
     },
+}
+
+/// The simulation a divergence came from ([`Error::Diverged`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Origin {
+    /// Dimensionless stage-1 mesh frequency `Omega1`.
+    pub omega1: f64,
+    /// Stage-2 phasing (cycles).
+    pub phi2: f64,
+    /// The state it started from at tau = 0, `[q1, q2, q3, q1', q2',
+    /// q3']` (dimensionless).
+    pub y0: [f64; 6],
 }
 
 /// Longest echo of a user's value (or of one line of a parser message) in
@@ -66,9 +77,9 @@ pub const MAX_ECHO_CHARS: usize = 240;
 
 /// " for Omega1 = .., phi2 = .." of a divergence with its operating point,
 /// else nothing.
-fn operating_point(at: &Option<[f64; 2]>) -> String {
+fn operating_point(at: &Option<Box<Origin>>) -> String {
     match at {
-        Some([w, p]) => format!(" for Omega1 = {w}, phi2 = {p}"),
+        Some(o) => format!(" for Omega1 = {}, phi2 = {}", o.omega1, o.phi2),
         None => String::new(),
     }
 }
@@ -116,11 +127,13 @@ impl Error {
         }
     }
 
-    /// This error with the operating point of the simulation it came from:
-    /// a [`Error::Diverged`] without one gets `[omega1, phi2]` (Omega1
-    /// dimensionless, phi2 in cycles), so the user learns which speed and
-    /// phasing to look at; every other error is returned unchanged.
-    pub fn at_point(self, omega1: f64, phi2: f64) -> Self {
+    /// This error with the simulation it came from: a [`Error::Diverged`]
+    /// without one gets its [`Origin`] (`omega1` dimensionless, `phi2` in
+    /// cycles, start state `y0`), so the user learns which speed and
+    /// phasing to look at and the run can be repeated
+    /// ([`crate::analysis::unbounded::confirm`]); every other error is
+    /// returned unchanged.
+    pub fn at_point(self, omega1: f64, phi2: f64, y0: &[f64; 6]) -> Self {
         match self {
             Error::Diverged {
                 tau,
@@ -131,7 +144,11 @@ impl Error {
                 tau,
                 step,
                 limit,
-                at: Some([omega1, phi2]),
+                at: Some(Box::new(Origin {
+                    omega1,
+                    phi2,
+                    y0: *y0,
+                })),
             },
             e => e,
         }

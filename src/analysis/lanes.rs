@@ -878,10 +878,10 @@ fn run_lanes<const L: usize>(
         w = width(jobs.len());
     }
     out.into_iter()
-        .zip(phis)
-        .map(|(o, &p)| {
+        .zip(phis.iter().zip(y0s))
+        .map(|(o, (&p, y0))| {
             o.expect("every simulation has a result")
-                .map_err(|e| e.at_point(omega1, p))
+                .map_err(|e| e.at_point(omega1, p, y0))
         })
         .collect()
 }

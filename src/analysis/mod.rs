@@ -8,5 +8,6 @@ pub mod lanes;
 pub mod lyapunov;
 pub mod response;
 pub mod sweep;
+pub mod unbounded;
 
 pub use response::{Period, Response, SimSettings, StepsPerPeriod, Transient, simulate};

@@ -1079,7 +1079,7 @@ pub fn run_table(
 /// Simulate `train` at `(omega1, phi2)` from state `y0` (tau = 0) and return
 /// the steady-state measures. `history`, when given, receives every step of
 /// the measurement window. A divergence error ([`Error::Diverged`]) names
-/// `omega1` and `phi2`.
+/// `omega1`, `phi2` and `y0`.
 pub fn simulate(
     train: &GearTrain,
     omega1: f64,
@@ -1088,7 +1088,8 @@ pub fn simulate(
     y0: &[f64; 6],
     history: Option<&mut dyn HistorySink>,
 ) -> Result<Response> {
-    simulate_here(train, omega1, phi2, settings, y0, history).map_err(|e| e.at_point(omega1, phi2))
+    simulate_here(train, omega1, phi2, settings, y0, history)
+        .map_err(|e| e.at_point(omega1, phi2, y0))
 }
 
 /// [`simulate`] without the operating point in a divergence error.

@@ -60,8 +60,15 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         },
         || gearopt::report::orbits::band_branch(&design, &train, &settings),
     );
-    let r = r?;
     pb.finish_and_clear();
+    let r = match r {
+        Ok(r) => r,
+        // A divergence that a finer step repeats is the design's finding.
+        Err(e) => match gearopt::analysis::unbounded::confirm(&train, &settings, &e)? {
+            Some(u) => return print_unbounded(&design, &train, &u, a.json),
+            None => return Err(e.into()),
+        },
+    };
     if !quiet {
         errln!(
             "gearopt: check of {}: {} simulations, {:.3e} RK4 steps in {:.1} s (estimated {} simulations, {:.3e} steps, at most {:.3e})",
@@ -130,6 +137,46 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         }
         Err(e) => outln!("    not computed: {e}")?,
     }
+    Ok(())
+}
+
+/// The answer of a check whose band holds an unbounded response: the
+/// decision and its evidence (table or `--json`: `{"design", "teeth",
+/// "phasing_range", "decision", "unbounded"}`).
+fn print_unbounded(
+    design: &gearopt::input::Design,
+    train: &gearopt::model::GearTrain,
+    u: &gearopt::analysis::unbounded::Unbounded,
+    as_json: bool,
+) -> Result<()> {
+    let [z1, z2, z3, z4] = design.teeth;
+    if as_json {
+        #[derive(serde::Serialize)]
+        struct Out<'a> {
+            design: &'a str,
+            teeth: [u32; 4],
+            phasing_range: f64,
+            decision: String,
+            unbounded: &'a gearopt::analysis::unbounded::Unbounded,
+        }
+        out!(
+            "{}",
+            json(&Out {
+                design: &design.name,
+                teeth: design.teeth,
+                phasing_range: train.phasing().phasing_range,
+                decision: u.decision(),
+                unbounded: u,
+            })?
+        )?;
+        return Ok(());
+    }
+    outln!(
+        "Phasing check of {} (teeth {z1}/{z2}/{z3}/{z4})",
+        design.name
+    )?;
+    outln!("  Decision: {}", u.decision())?;
+    outln!("  evidence: {}", u.evidence())?;
     Ok(())
 }
 

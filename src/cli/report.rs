@@ -5,7 +5,7 @@ use super::output::errln;
 use super::{design_or_builtin, input_error, write_file};
 use anyhow::Result;
 use gearopt::model::build::{settings_from, train_from_design};
-use gearopt::report::review::design_review_with_check;
+use gearopt::report::review::{design_review_with_check, unbounded_review};
 use std::path::{Path, PathBuf};
 
 /// Flags of `gearopt report`.
@@ -80,6 +80,26 @@ pub fn split_md(out: &Path) -> Result<(PathBuf, String)> {
     Ok((dir, stem))
 }
 
+/// What a report rests on, as its JSON names it: `"check"` (as `gearopt
+/// check --json`), or `"decision"` and `"unbounded"` when the band holds
+/// an unbounded response.
+#[derive(serde::Serialize)]
+#[serde(untagged)]
+enum Outcome {
+    /// The check of the design.
+    Check {
+        /// As `gearopt check --json`.
+        check: Box<gearopt::design::check::CheckReport>,
+    },
+    /// The band holds an unbounded response.
+    Unbounded {
+        /// The decision.
+        decision: String,
+        /// The divergence and its confirmation.
+        unbounded: gearopt::analysis::unbounded::Unbounded,
+    },
+}
+
 /// Run `gearopt report`.
 pub fn run(a: Args, quiet: bool) -> Result<()> {
     // Evaluations asked for twice in the run are integrated once.
@@ -94,11 +114,29 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         .check(&work, &format!("report of {}", design.name), threads)?;
     out_md(&a.out, &dir)?;
     let pb = spinner(quiet, "report: phasing check and figures");
-    let (files, check) =
-        design_review_with_check(&design, &train, &settings, &command_line(), &stem, &|n| {
-            pb.inc(n)
-        })?;
+    let run = design_review_with_check(&design, &train, &settings, &command_line(), &stem, &|n| {
+        pb.inc(n)
+    });
     pb.finish_and_clear();
+    let (files, check) = match run {
+        Ok((files, check)) => (
+            files,
+            Outcome::Check {
+                check: Box::new(check),
+            },
+        ),
+        // A divergence that a finer step repeats is the design's finding.
+        Err(e) => match gearopt::analysis::unbounded::confirm(&train, &settings, &e)? {
+            Some(u) => (
+                unbounded_review(&design, &train, &settings, &u, &command_line(), &stem)?,
+                Outcome::Unbounded {
+                    decision: u.decision(),
+                    unbounded: u,
+                },
+            ),
+            None => return Err(e.into()),
+        },
+    };
     // Figures first, the Markdown last.
     for f in &files {
         write_file(&dir.join(&f.name), &f.text)?;
@@ -108,12 +146,13 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         struct Out<'a> {
             report: String,
             files: Vec<&'a str>,
-            check: &'a gearopt::design::check::CheckReport,
+            #[serde(flatten)]
+            outcome: &'a Outcome,
         }
         let out = Out {
             report: a.out.display().to_string(),
             files: files.iter().map(|f| f.name.as_str()).collect(),
-            check: &check,
+            outcome: &check,
         };
         super::output::out!("{}", super::output::json(&out)?)?;
     }
