@@ -5,23 +5,14 @@
 
 mod common;
 
-use common::paper_train;
+use common::{fixed, paper_train};
 use gearopt::analysis::lanes::{Isa, OuterJob, free_threads, group_sizes, simulate_lanes};
 use gearopt::analysis::sweep::{Sweep, SweepPoint, sweep, sweep_pair, sweep_scalar};
-use gearopt::analysis::{Response, SimSettings, StepsPerPeriod, Transient, simulate};
+use gearopt::analysis::{Response, SimSettings, Transient, simulate};
 use gearopt::input::{BUILTIN_PAPER_DESIGN, parse_design};
 use gearopt::model::GearTrain;
 use gearopt::model::build::{settings_from, train_from_design};
 use std::path::Path;
-
-fn fixed(transient_tp: u32, measure_tp: u32, n_p: u32) -> SimSettings {
-    SimSettings {
-        steps_per_period: StepsPerPeriod::Fixed(n_p),
-        transient: Transient::Fixed(transient_tp),
-        measure_periods: measure_tp,
-        ..SimSettings::default()
-    }
-}
 
 /// Every f64 of a response as bits (Debug prints each f64 in its shortest
 /// round-trip form, so equal strings mean equal values, signed zeros and

@@ -5,20 +5,11 @@
 mod common;
 
 use assert_cmd::Command;
-use common::paper_train;
+use common::{fixed, paper_train};
 use gearopt::Error;
+use gearopt::analysis::simulate;
 use gearopt::analysis::unbounded::confirm;
-use gearopt::analysis::{SimSettings, StepsPerPeriod, Transient, simulate};
 use serde_json::Value;
-
-fn fixed(transient_tp: u32, measure_tp: u32, n_p: u32) -> SimSettings {
-    SimSettings {
-        steps_per_period: StepsPerPeriod::Fixed(n_p),
-        transient: Transient::Fixed(transient_tp),
-        measure_periods: measure_tp,
-        ..SimSettings::default()
-    }
-}
 
 #[test]
 fn negative_damping_is_confirmed_with_half_the_step() {
@@ -73,16 +64,12 @@ fn a_divergence_of_the_step_is_not_a_finding() {
     assert_eq!(confirm(&t, &s, &other).unwrap(), None);
 }
 
-fn gearopt() -> Command {
-    Command::cargo_bin("gearopt").unwrap()
-}
-
-#[test]
-fn check_and_report_of_the_chaos_study_state_the_finding() {
-    // The shipped chaos-study design (e = 0.3, zeta = 0.02) has no bounded
-    // response on its band's sweep at Omega1 = 0.98125.
-    let out = gearopt()
-        .args(["check", "designs/paper-chaos.toml", "--json", "--quiet"])
+/// `gearopt ARGS --quiet --json`, which must succeed: its JSON.
+fn ok_json(args: &[&std::ffi::OsStr]) -> Value {
+    let out = Command::cargo_bin("gearopt")
+        .unwrap()
+        .args(args)
+        .args(["--quiet", "--json"])
         .output()
         .unwrap();
     assert!(
@@ -90,7 +77,15 @@ fn check_and_report_of_the_chaos_study_state_the_finding() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn check_and_report_of_the_chaos_study_state_the_finding() {
+    // The shipped chaos-study design (e = 0.3, zeta = 0.02) has no bounded
+    // response on its band's sweep at Omega1 = 0.98125.
+    let os = |a: &'static str| std::ffi::OsStr::new(a);
+    let v = ok_json(&[os("check"), os("designs/paper-chaos.toml")]);
     let u = &v["unbounded"];
     assert_eq!(u["omega1"], 0.98125);
     assert_eq!(u["steps_per_period"], serde_json::json!([200, 400]));
@@ -100,7 +95,8 @@ fn check_and_report_of_the_chaos_study_state_the_finding() {
             .unwrap()
             .starts_with("No phasing advice")
     );
-    let table = gearopt()
+    let table = Command::cargo_bin("gearopt")
+        .unwrap()
         .args(["check", "designs/paper-chaos.toml", "--quiet"])
         .output()
         .unwrap();
@@ -116,23 +112,12 @@ fn check_and_report_of_the_chaos_study_state_the_finding() {
 
     let dir = tempfile::tempdir().unwrap();
     let md = dir.path().join("review.md");
-    let out = gearopt()
-        .args([
-            "report",
-            "designs/paper-chaos.toml",
-            "--quiet",
-            "--json",
-            "--out",
-        ])
-        .arg(&md)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let r: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let r = ok_json(&[
+        os("report"),
+        os("designs/paper-chaos.toml"),
+        os("--out"),
+        md.as_os_str(),
+    ]);
     assert_eq!(r["unbounded"], v["unbounded"]);
     assert_eq!(r["files"], serde_json::json!(["review.md"]));
     let text = std::fs::read_to_string(&md).unwrap();

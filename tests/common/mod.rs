@@ -31,3 +31,15 @@ pub fn static_state(train: &GearTrain) -> [f64; 6] {
     let q = k.lu().solve(&f0).unwrap();
     [q[0], q[1], q[2], 0.0, 0.0, 0.0]
 }
+
+/// Settings with a fixed transient of `transient_tp`, a window of
+/// `measure_tp` and `n_p` steps per mesh period `Tp`.
+pub fn fixed(transient_tp: u32, measure_tp: u32, n_p: u32) -> gearopt::analysis::SimSettings {
+    use gearopt::analysis::{SimSettings, StepsPerPeriod, Transient};
+    SimSettings {
+        steps_per_period: StepsPerPeriod::Fixed(n_p),
+        transient: Transient::Fixed(transient_tp),
+        measure_periods: measure_tp,
+        ..SimSettings::default()
+    }
+}
