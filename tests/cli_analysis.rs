@@ -1,26 +1,13 @@
 //! The analysis commands through the real binary: JSON shape, files written,
 //! determinism.
 
+mod common;
+
 use assert_cmd::Command;
-use serde_json::Value;
+use common::gearopt_json as json;
 
 fn gearopt() -> Command {
     Command::cargo_bin("gearopt").unwrap()
-}
-
-fn json(args: &[&str]) -> Value {
-    let out = gearopt()
-        .args(args)
-        .arg("--json")
-        .arg("--quiet")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
 }
 
 #[test]

@@ -5,11 +5,10 @@
 mod common;
 
 use assert_cmd::Command;
-use common::{fixed, paper_train};
+use common::{fixed, gearopt_json, paper_train};
 use gearopt::Error;
 use gearopt::analysis::simulate;
 use gearopt::analysis::unbounded::confirm;
-use serde_json::Value;
 
 #[test]
 fn negative_damping_is_confirmed_with_half_the_step() {
@@ -64,28 +63,11 @@ fn a_divergence_of_the_step_is_not_a_finding() {
     assert_eq!(confirm(&t, &s, &other).unwrap(), None);
 }
 
-/// `gearopt ARGS --quiet --json`, which must succeed: its JSON.
-fn ok_json(args: &[&std::ffi::OsStr]) -> Value {
-    let out = Command::cargo_bin("gearopt")
-        .unwrap()
-        .args(args)
-        .args(["--quiet", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
-}
-
 #[test]
 fn check_and_report_of_the_chaos_study_state_the_finding() {
     // The shipped chaos-study design (e = 0.3, zeta = 0.02) has no bounded
     // response on its band's sweep at Omega1 = 0.98125.
-    let os = |a: &'static str| std::ffi::OsStr::new(a);
-    let v = ok_json(&[os("check"), os("designs/paper-chaos.toml")]);
+    let v = gearopt_json(&["check", "designs/paper-chaos.toml"]);
     let u = &v["unbounded"];
     assert_eq!(u["omega1"], 0.98125);
     assert_eq!(u["steps_per_period"], serde_json::json!([200, 400]));
@@ -112,11 +94,11 @@ fn check_and_report_of_the_chaos_study_state_the_finding() {
 
     let dir = tempfile::tempdir().unwrap();
     let md = dir.path().join("review.md");
-    let r = ok_json(&[
-        os("report"),
-        os("designs/paper-chaos.toml"),
-        os("--out"),
-        md.as_os_str(),
+    let r = gearopt_json(&[
+        "report",
+        "designs/paper-chaos.toml",
+        "--out",
+        md.to_str().unwrap(),
     ]);
     assert_eq!(r["unbounded"], v["unbounded"]);
     assert_eq!(r["files"], serde_json::json!(["review.md"]));

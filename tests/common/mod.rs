@@ -43,3 +43,20 @@ pub fn fixed(transient_tp: u32, measure_tp: u32, n_p: u32) -> gearopt::analysis:
         ..SimSettings::default()
     }
 }
+
+/// `gearopt ARGS --json --quiet` through the built binary, which must
+/// succeed (else the test fails with its stderr): the JSON it printed.
+pub fn gearopt_json(args: &[&str]) -> serde_json::Value {
+    let out = assert_cmd::Command::cargo_bin("gearopt")
+        .unwrap()
+        .args(args)
+        .args(["--json", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
