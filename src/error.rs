@@ -40,12 +40,7 @@ pub enum Error {
         source: std::io::Error,
     },
     /// The integration produced a non-finite or exploding state.
-    #[error(
-        "integration diverged{point} at tau = {tau:.6} (step {step}): state is not finite or exceeds {limit:e}; \
-         reduce the step (steps_per_period); if it diverges at the same tau with a finer step, the model's \
-         response grows without bound there: check the design's damping, load and error amplitudes",
-        point = operating_point(.at)
-    )]
+    #[error("{}", diverged_text(*.tau, *.step, *.limit, .at.as_deref()))]
     Diverged {
         /// Dimensionless time where divergence was detected.
         tau: f64,
@@ -53,10 +48,17 @@ pub enum Error {
         step: u64,
         /// The magnitude limit that was exceeded.
         limit: f64,
-        /// The simulation that diverged, when the integrator was given it
+        /// The simulation that diverged and what a repetition with half
+        /// the step showed, when the integrator was given it
         /// ([`Error::at_point`]).
         at: Option<Box<Origin>>,
     },
+    /// A design's response grows without bound: a divergence confirmed
+    /// with a finer step ([`Repeat::Diverged`]), with the speed in the
+    /// design's units. Raised where the design is known (`recommend`'s
+    /// analysis of a tooth set, which drops the set for it).
+    #[error("{}", .0.decision())]
+    Unbounded(Box<crate::analysis::unbounded::Unbounded>),
 }
 
 /// The simulation a divergence came from ([`Error::Diverged`]).
@@ -69,20 +71,75 @@ pub struct Origin {
     /// The state it started from at tau = 0, `[q1, q2, q3, q1', q2',
     /// q3']` (dimensionless).
     pub y0: [f64; 6],
+    /// The same simulation run again from `y0` with a finer step (at
+    /// least twice the steps per `Tp`).
+    pub repeat: Repeat,
+}
+
+/// A diverged simulation run again from its start state with a finer
+/// step ([`Origin::repeat`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Repeat {
+    /// It left the bound too, at `tau`, with at least twice the steps and
+    /// at least 50 per period of the fastest natural mode: the model's
+    /// response grows without bound, not the integrator's.
+    Diverged {
+        /// Steps per mesh period `Tp` of the run and of the repetition.
+        steps_per_period: [u32; 2],
+        /// Dimensionless time at which the repetition left the bound.
+        tau: f64,
+    },
+    /// It stayed bounded: the step was too coarse.
+    Bounded {
+        /// Steps per mesh period `Tp` of the run and of the repetition.
+        steps_per_period: [u32; 2],
+    },
+    /// Not run: the start state was already outside the bound, or a step
+    /// resolving the fastest natural mode would need more than
+    /// [`crate::analysis::budget::MAX_STEPS_PER_PERIOD`] steps per `Tp`.
+    NotRun,
+}
+
+/// The message of [`Error::Diverged`].
+fn diverged_text(tau: f64, step: u64, limit: f64, at: Option<&Origin>) -> String {
+    let Some(o) = at else {
+        return format!(
+            "integration diverged at tau = {tau:.6} (step {step}): state is not finite or exceeds {limit:e}; \
+             reduce the step (steps_per_period); if it diverges at the same tau with a finer step, the \
+             model's response grows without bound there: check the design's damping, load and error \
+             amplitudes"
+        );
+    };
+    let (w, p) = (o.omega1, o.phi2);
+    match o.repeat {
+        Repeat::Diverged {
+            steps_per_period: [n, n2],
+            tau: tau2,
+        } => format!(
+            "the response grows without bound for Omega1 = {w}, phi2 = {p}: the state exceeded {limit:e} at \
+             tau = {tau:.6} (step {step}) with {n} steps per Tp and at tau = {tau2:.6} when run again from \
+             the same start state with {n2} (at least twice as many and 50 per period of the fastest \
+             natural mode), so it is the model's response, not the step's: check the design's damping, \
+             load and error amplitudes, or the speed range"
+        ),
+        Repeat::Bounded {
+            steps_per_period: [n, n2],
+        } => format!(
+            "integration diverged for Omega1 = {w}, phi2 = {p} at tau = {tau:.6} (step {step}): the state \
+             exceeded {limit:e} with {n} steps per Tp but stayed bounded when run again from the same start \
+             state with {n2}: the step is too coarse, set steps_per_period to \"auto\" or to at least {n2}"
+        ),
+        Repeat::NotRun => format!(
+            "integration diverged for Omega1 = {w}, phi2 = {p} at tau = {tau:.6} (step {step}): state is \
+             not finite or exceeds {limit:e} (the start state already did, or a step fine enough to tell \
+             the model from the step would need more than the maximum steps per Tp)"
+        ),
+    }
 }
 
 /// Longest echo of a user's value (or of one line of a parser message) in
 /// an error, characters: a million-element array is not repeated back.
 pub const MAX_ECHO_CHARS: usize = 240;
-
-/// " for Omega1 = .., phi2 = .." of a divergence with its operating point,
-/// else nothing.
-fn operating_point(at: &Option<Box<Origin>>) -> String {
-    match at {
-        Some(o) => format!(" for Omega1 = {}, phi2 = {}", o.omega1, o.phi2),
-        None => String::new(),
-    }
-}
 
 /// `text` cut to `max` characters, with the full length said.
 pub fn shorten(text: &str, max: usize) -> String {
@@ -129,11 +186,11 @@ impl Error {
 
     /// This error with the simulation it came from: a [`Error::Diverged`]
     /// without one gets its [`Origin`] (`omega1` dimensionless, `phi2` in
-    /// cycles, start state `y0`), so the user learns which speed and
-    /// phasing to look at and the run can be repeated
-    /// ([`crate::analysis::unbounded::confirm`]); every other error is
-    /// returned unchanged.
-    pub fn at_point(self, omega1: f64, phi2: f64, y0: &[f64; 6]) -> Self {
+    /// cycles, start state `y0`, and `repeat`, the same simulation run
+    /// again with a finer step), so the user learns which speed and
+    /// phasing to look at and whether the model or the step diverged;
+    /// every other error is returned unchanged.
+    pub fn at_point(self, omega1: f64, phi2: f64, y0: &[f64; 6], repeat: Repeat) -> Self {
         match self {
             Error::Diverged {
                 tau,
@@ -148,9 +205,20 @@ impl Error {
                     omega1,
                     phi2,
                     y0: *y0,
+                    repeat,
                 })),
             },
             e => e,
+        }
+    }
+
+    /// This error as [`Error::Unbounded`] when it is a divergence of a
+    /// simulation of `train` that a finer step confirmed; every other error
+    /// unchanged.
+    pub fn in_train(self, train: &crate::model::GearTrain) -> Self {
+        match crate::analysis::unbounded::Unbounded::from_error(train, &self) {
+            Some(u) => Error::Unbounded(Box::new(u)),
+            None => self,
         }
     }
 
@@ -160,7 +228,7 @@ impl Error {
         match self {
             Error::Invalid { .. } | Error::Parse { .. } => true,
             Error::Io { action, .. } => *action == "reading",
-            Error::Diverged { .. } => false,
+            Error::Diverged { .. } | Error::Unbounded(_) => false,
         }
     }
 }

@@ -358,7 +358,10 @@ fn continuation_sweeps_in_lanes_equal_the_scalar_sweeps() {
     // Every phasing diverges; the error is that of the first in output
     // order, in both paths, whatever the threads did first.
     let e = a.unwrap_err().to_string();
-    assert!(e.contains("for Omega1 = 1.1, phi2 = 0 at"), "{e}");
+    assert!(
+        e.starts_with("the response grows without bound for Omega1 = 1.1, phi2 = 0:"),
+        "{e}"
+    );
 }
 
 #[test]

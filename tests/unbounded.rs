@@ -1,6 +1,7 @@
-//! An unbounded response is a finding when a finer step repeats it, and a
-//! failure of the run when it does not: the library's confirmation, and
-//! `check` / `report` of the shipped chaos-study design through the binary.
+//! A divergence is run again with a finer step: an unbounded response is
+//! a finding when the repetition diverges too, and a failure of the step
+//! when it does not; `check` / `report` of the shipped chaos-study design
+//! through the binary.
 
 mod common;
 
@@ -8,20 +9,28 @@ use assert_cmd::Command;
 use common::{fixed, gearopt_json, paper_train};
 use gearopt::Error;
 use gearopt::analysis::simulate;
-use gearopt::analysis::unbounded::confirm;
+use gearopt::analysis::unbounded::Unbounded;
+use gearopt::error::Repeat;
 
 #[test]
-fn negative_damping_is_confirmed_with_half_the_step() {
+fn negative_damping_is_confirmed_with_a_finer_step() {
     // Negative damping: the response grows at any step.
     let t = paper_train(40, 20, -0.03);
     let s = fixed(400, 10, 50);
     let y0 = [1.0, 1.0, 0.0, 0.0, 0.0, 0.0];
     let e = simulate(&t, 1.2, 0.2, &s, &y0, None).unwrap_err();
-    let u = confirm(&t, &s, &e)
-        .unwrap()
-        .expect("a finer step diverges too");
+    assert!(
+        e.to_string()
+            .starts_with("the response grows without bound for Omega1 = 1.2, phi2 = 0.2: "),
+        "{e}"
+    );
+    let u = Unbounded::from_error(&t, &e).expect("a finer step diverges too");
     assert_eq!((u.omega1, u.phi2), (1.2, 0.2));
-    assert_eq!(u.steps_per_period, [50, 100]);
+    // Twice the steps, and at least 50 per period of the fastest mode.
+    let fastest = t.coefficients().modal().max_natural_frequency;
+    assert_eq!(u.steps_per_period[0], 50);
+    assert!(u.steps_per_period[1] >= 100);
+    assert!(u.steps_per_period[1] as f64 >= 50.0 * fastest / 1.2);
     assert_eq!(u.start_state, y0);
     assert_eq!(u.input_rpm, None);
     let tp = std::f64::consts::TAU / 1.2;
@@ -51,16 +60,39 @@ fn negative_damping_is_confirmed_with_half_the_step() {
 #[test]
 fn a_divergence_of_the_step_is_not_a_finding() {
     // 6 steps per mesh period at Omega1 = 0.3 is beyond RK4's stability
-    // limit; 12 is within it: the integrator's failure, not the model's.
+    // limit; the repetition's step is within it: the integrator's
+    // failure, not the model's.
     let t = paper_train(40, 20, 0.08);
     let s = fixed(20, 10, 6);
     let e = simulate(&t, 0.3, 0.1, &s, &[0.0; 6], None).unwrap_err();
-    assert!(matches!(e, Error::Diverged { at: Some(_), .. }), "{e}");
-    assert!(simulate(&t, 0.3, 0.1, &fixed(20, 10, 12), &[0.0; 6], None).is_ok());
-    assert_eq!(confirm(&t, &s, &e).unwrap(), None);
+    let Error::Diverged { at: Some(o), .. } = &e else {
+        panic!("not a located divergence: {e}")
+    };
+    let Repeat::Bounded { steps_per_period } = o.repeat else {
+        panic!("{e}")
+    };
+    assert_eq!(steps_per_period[0], 6);
+    // The repetition's step is the one the message advises.
+    let n2 = steps_per_period[1];
+    assert!(simulate(&t, 0.3, 0.1, &fixed(20, 10, n2), &[0.0; 6], None).is_ok());
+    assert!(
+        e.to_string().ends_with(&format!(
+            "set steps_per_period to \"auto\" or to at least {n2}"
+        )),
+        "{e}"
+    );
+    assert_eq!(Unbounded::from_error(&t, &e), None);
     // Any other error is not one either.
     let other = Error::invalid("phi2", 1.5, "a number in [0, 1)");
-    assert_eq!(confirm(&t, &s, &other).unwrap(), None);
+    assert_eq!(Unbounded::from_error(&t, &other), None);
+    // A start state outside the bound: nothing to repeat.
+    let far = [1e9, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let e = simulate(&t, 0.3, 0.1, &fixed(20, 10, 200), &far, None).unwrap_err();
+    assert!(
+        matches!(&e, Error::Diverged { at: Some(o), .. } if o.repeat == Repeat::NotRun),
+        "{e}"
+    );
+    assert_eq!(Unbounded::from_error(&t, &e), None);
 }
 
 #[test]
@@ -113,4 +145,66 @@ fn check_and_report_of_the_chaos_study_state_the_finding() {
         ]
     );
     assert!(!text.contains("NaN"));
+}
+
+#[test]
+fn recommend_drops_the_sets_whose_band_is_unbounded() {
+    use gearopt::design::enumerate::{EnumerateSettings, Rational};
+    use gearopt::design::recommend::{Prepared, RecommendSettings, SetAnalysis};
+    use gearopt::report::recommendation::{ReportMeta, recommendation_report};
+    let base = gearopt::input::parse_design(
+        gearopt::input::BUILTIN_EV_REDUCER,
+        std::path::Path::new("<built-in EV reducer>"),
+    )
+    .unwrap();
+    let s = RecommendSettings {
+        enumerate: EnumerateSettings::new(Rational::new(257, 100)),
+        pool: 2,
+        references: 1,
+    };
+    let prepared = Prepared::new(&base, &s).unwrap();
+    let teeth = prepared.chosen_teeth();
+    assert_eq!(teeth.len(), 3);
+    // A confirmed divergence (negative damping) stands for the analysis of
+    // every set (a mixed run is in the closing note of the change: it costs
+    // minutes).
+    let t = paper_train(40, 20, -0.03);
+    let e = simulate(&t, 1.2, 0.2, &fixed(400, 10, 50), &[1.0; 6], None).unwrap_err();
+    let u = Unbounded::from_error(&t, &e).unwrap();
+    let first = teeth
+        .iter()
+        .map(|_| SetAnalysis::Unbounded(Box::new(u.clone())))
+        .collect();
+    let rec = prepared.finish(first, &|_| {}).unwrap();
+    assert!(rec.candidates.is_empty());
+    let dropped: Vec<[u32; 4]> = rec.unbounded.iter().map(|d| d.teeth).collect();
+    assert_eq!(dropped, teeth);
+    assert!(rec.unbounded.iter().all(|d| d.reason == u.reason()));
+    assert!(
+        u.reason()
+            .starts_with("the model's response grows without bound at Omega1 = 1.2"),
+        "{}",
+        u.reason()
+    );
+    let files = recommendation_report(
+        &base,
+        &rec,
+        ReportMeta {
+            ratio: "2.57",
+            filters: "defaults",
+            top: 1,
+            command: "test",
+            stem: "rec",
+        },
+        &|_| {},
+    )
+    .unwrap();
+    let md = &files.iter().find(|f| f.name == "rec.md").unwrap().text;
+    assert!(
+        md.contains("## Decision\n\nNo recommendation: the model's response grows without bound"),
+        "{md}"
+    );
+    assert!(md.contains("**Dropped after analysis** (3 set(s))"), "{md}");
+    assert!(md.contains(&format!("- {:?}: {}", teeth[1], u.reason())));
+    assert!(!md.contains("NaN"));
 }

@@ -51,7 +51,8 @@ mod avx512;
 
 use super::response::{
     Observables, Plan, Response, Schedule, SimSettings, Stage1Grid, TransientReport,
-    TransientState, WindowEnd, WindowSums, check_finite, excitation_rows, response_of, simulate,
+    TransientState, WindowEnd, WindowSums, check_finite, excitation_rows, locate, response_of,
+    simulate,
 };
 use crate::error::{Error, Result};
 use crate::model::{Coefficients, Excitation, GearTrain, derivative_lanes};
@@ -878,10 +879,10 @@ fn run_lanes<const L: usize>(
         w = width(jobs.len());
     }
     out.into_iter()
-        .zip(phis.iter().zip(y0s))
-        .map(|(o, (&p, y0))| {
+        .enumerate()
+        .map(|(k, o)| {
             o.expect("every simulation has a result")
-                .map_err(|e| e.at_point(omega1, p, y0))
+                .map_err(|e| locate(e, trains[k], omega1, phis[k], settings, &y0s[k]))
         })
         .collect()
 }

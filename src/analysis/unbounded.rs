@@ -1,20 +1,20 @@
-//! An unbounded response as a finding: a divergence seen again with half
-//! the step from the same start state is the model's response, not the
-//! integrator's.
+//! An unbounded response as a finding: a divergence that the same
+//! simulation repeats from the same start state with a finer step (at
+//! least half the step) ([`crate::error::Repeat::Diverged`]) is the
+//! model's response, not the integrator's.
 //!
 //! The train's forces are piecewise linear (backlash) with a time-varying
 //! mesh stiffness, so at large amplitude it behaves like the linear
 //! parametrically excited system, whose response grows without bound
-//! where that system is unstable (a parametric resonance): no steady state
-//! exists there to measure, and no phasing can be advised from it.
+//! where that system is unstable: no steady state exists there to measure,
+//! and no phasing can be advised from it.
 
-use super::response::{Plan, SimSettings, StepsPerPeriod, simulate};
-use crate::error::{Error, Result};
+use crate::error::{Error, Repeat};
 use crate::model::GearTrain;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-/// A divergence confirmed with half the step.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// A divergence confirmed with a finer step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Unbounded {
     /// Dimensionless stage-1 mesh frequency `Omega1` of the simulation.
     pub omega1: f64,
@@ -27,57 +27,54 @@ pub struct Unbounded {
     /// Dimensionless time from the simulation's start at which the state
     /// left the bound, in the run and in the confirmation.
     pub diverged_at_tau: [f64; 2],
-    /// The same in mesh periods `Tp`.
+    /// The same in mesh periods `Tp` (whole: the bound is checked at the
+    /// end of every mesh period).
     pub diverged_at_tp: [f64; 2],
     /// The bound on every state variable (dimensionless).
     pub limit: f64,
     /// The state the simulation started from, `[q1, q2, q3, q1', q2', q3']`
-    /// (dimensionless): the state the sweep reached at the speed before.
+    /// (dimensionless): on a continuation sweep, the state reached at the
+    /// speed before.
     pub start_state: [f64; 6],
 }
 
-/// When `e` is a divergence that names its simulation ([`Error::at_point`]),
-/// run that simulation again on `train` with `settings` at half the step
-/// from the same start state: `Ok(Some(..))` when it diverges too (the
-/// model's response is unbounded there), `Ok(None)` when it does not or
-/// when `e` is another error (then `e` stands as a failure of the run).
-pub fn confirm(train: &GearTrain, settings: &SimSettings, e: &Error) -> Result<Option<Unbounded>> {
-    let Error::Diverged {
-        tau,
-        limit,
-        at: Some(origin),
-        ..
-    } = e
-    else {
-        return Ok(None);
-    };
-    let n_p = Plan::new(train, origin.omega1, settings)?.n_p;
-    let finer = SimSettings {
-        steps_per_period: StepsPerPeriod::Fixed(2 * n_p),
-        ..*settings
-    };
-    let tau_finer = match simulate(train, origin.omega1, origin.phi2, &finer, &origin.y0, None) {
-        Err(Error::Diverged { tau, .. }) => tau,
-        Err(other) => return Err(other),
-        Ok(_) => return Ok(None),
-    };
-    let period = std::f64::consts::TAU / origin.omega1;
-    Ok(Some(Unbounded {
-        omega1: origin.omega1,
-        input_rpm: train
-            .physical
-            .as_ref()
-            .map(|p| p.rpm_from_omega1(origin.omega1)),
-        phi2: origin.phi2,
-        steps_per_period: [n_p, 2 * n_p],
-        diverged_at_tau: [*tau, tau_finer],
-        diverged_at_tp: [tau / period, tau_finer / period],
-        limit: *limit,
-        start_state: origin.y0,
-    }))
-}
-
 impl Unbounded {
+    /// The finding in `e` when it is a divergence of a simulation of
+    /// `train` that its repetition with a finer step confirmed; `None`
+    /// for every other error (which stands as a failure of the run).
+    pub fn from_error(train: &GearTrain, e: &Error) -> Option<Unbounded> {
+        let Error::Diverged {
+            tau,
+            limit,
+            at: Some(origin),
+            ..
+        } = e
+        else {
+            return None;
+        };
+        let Repeat::Diverged {
+            steps_per_period,
+            tau: tau_finer,
+        } = origin.repeat
+        else {
+            return None;
+        };
+        let period = std::f64::consts::TAU / origin.omega1;
+        Some(Unbounded {
+            omega1: origin.omega1,
+            input_rpm: train
+                .physical
+                .as_ref()
+                .map(|p| p.rpm_from_omega1(origin.omega1)),
+            phi2: origin.phi2,
+            steps_per_period,
+            diverged_at_tau: [*tau, tau_finer],
+            diverged_at_tp: [tau / period, tau_finer / period],
+            limit: *limit,
+            start_state: origin.y0,
+        })
+    }
+
     /// The speed in the engineer's unit: input rpm with `Omega1` beside
     /// it (physical designs), else `Omega1`.
     pub fn speed_text(&self) -> String {
@@ -98,13 +95,29 @@ impl Unbounded {
         )
     }
 
+    /// Why a tooth set with this response is dropped (`recommend`), in one
+    /// line.
+    pub fn reason(&self) -> String {
+        format!(
+            "the model's response grows without bound at {}, phi2 = {} (it left the bound in mesh period \
+             {:.0} with {} steps per Tp and in period {:.0} with {})",
+            self.speed_text(),
+            phi_text(self.phi2),
+            self.diverged_at_tp[0],
+            self.steps_per_period[0],
+            self.diverged_at_tp[1],
+            self.steps_per_period[1]
+        )
+    }
+
     /// What was run and seen: the divergence with both steps.
     pub fn evidence(&self) -> String {
         format!(
             "The simulation at {} and phi2 = {} left the bound |state| < {:e} by the end of mesh period \
              {:.0} (tau = {:.3}; the bound is checked once per mesh period T_p) with {} steps per T_p, and by \
-             the end of period {:.0} (tau = {:.3}) when run again from the same start state with {}. A finer step does not remove it, so it is the model's response, not \
-             the integrator's: once the teeth are in contact the mesh force grows in proportion to the \
+             the end of period {:.0} (tau = {:.3}) when run again from the same start state with {} (at \
+             least twice as many, and 50 per period of the fastest natural mode). A finer step does not \
+             remove it, so it is the model's response, not the integrator's: once the teeth are in contact the mesh force grows in proportion to the \
              deflection, so the backlash does not limit the amplitude, and at this speed the damping \
              does not either.",
             self.speed_text(),

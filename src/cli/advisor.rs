@@ -350,6 +350,8 @@ struct Out<'a> {
     dropped: usize,
     selections: &'a [gearopt::design::recommend::Selection],
     candidates: &'a [gearopt::design::recommend::Candidate],
+    /// Analysed sets dropped for an unbounded response (`teeth`, `reason`).
+    unbounded: &'a [gearopt::design::recommend::Dropped],
 }
 
 /// The base design of `recommend` and `study`: the file (with the `--set`
@@ -508,6 +510,7 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
             dropped: rec.dropped_count,
             selections: &rec.selections,
             candidates: &rec.candidates,
+            unbounded: &rec.unbounded,
         };
         out!("{}", json(&out)?)?;
         return Ok(());
@@ -521,6 +524,13 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
         rec.feasible,
         a.out.display()
     )?;
+    for d in &rec.unbounded {
+        outln!("  dropped after analysis: {:?}: {}", d.teeth, d.reason)?;
+    }
+    if rec.candidates.is_empty() && !rec.unbounded.is_empty() {
+        outln!("  no tooth set with a bounded response")?;
+        return Ok(());
+    }
     if rec.candidates.is_empty() {
         outln!(
             "  no feasible tooth set within the limits{}",

@@ -267,6 +267,10 @@ pub struct Recommendation {
     pub dropped_count: usize,
     /// Candidates in rank order.
     pub candidates: Vec<Candidate>,
+    /// Analysed sets dropped because the model's response on their band
+    /// grows without bound (a divergence a finer step repeats), in
+    /// analysis order.
+    pub unbounded: Vec<Dropped>,
     /// The selections of sets analysed (a second one, sized with the
     /// model's `K_v`, when no set of the first passes its rating).
     pub selections: Vec<Selection>,
@@ -534,7 +538,7 @@ fn close_loop(
         .len();
     let mut phi2 = 0.0;
     let band = |design: &Design, train: &GearTrain, speeds: usize, phi2: f64| {
-        band_loads(design, train, settings, speeds, phi2, progress)
+        band_loads(design, train, settings, speeds, phi2, progress).map_err(|e| e.in_train(train))
     };
     let mut loads = band(&design, &train, speeds, phi2)?;
     let mut check: Option<CheckReport> = None;
@@ -638,8 +642,8 @@ fn close_loop(
 }
 
 /// The result of analysing one chosen set: its final geometry, full check
-/// and sizing loop. This is what a shard of `recommend --shard` stores per
-/// set; [`Prepared::finish`] turns it into a [`Candidate`].
+/// and sizing loop ([`SetAnalysis::Analysed`]); [`Prepared::finish`] turns
+/// it into a [`Candidate`].
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Analysed {
     /// Final sizes per stage.
@@ -653,6 +657,18 @@ pub struct Analysed {
     pub evals: Vec<super::objective::BandEval>,
     /// The sizing loop (base designs with a `[rating]` section).
     pub sizing_loop: Option<SizingLoop>,
+}
+
+/// What analysing one chosen set gave: its analysis, or an unbounded
+/// response of the model on its band (a divergence that a finer step
+/// repeats), for which the set is dropped. This is what a shard of
+/// `recommend --shard` stores per set.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub enum SetAnalysis {
+    /// The set's final geometry, full check and sizing loop.
+    Analysed(Box<Analysed>),
+    /// A simulation of the set's band grew without bound.
+    Unbounded(Box<crate::analysis::unbounded::Unbounded>),
 }
 
 /// A recommendation up to the dynamics: the tooth sets enumerated, the
@@ -819,52 +835,79 @@ impl<'a> Prepared<'a> {
         &self,
         range: std::ops::Range<usize>,
         progress: Progress,
-    ) -> Result<Vec<Analysed>> {
+    ) -> Result<Vec<SetAnalysis>> {
         self.analyse_sets(&self.chosen[range], progress)
     }
 
-    fn analyse_sets(&self, chosen: &[Feasible], progress: Progress) -> Result<Vec<Analysed>> {
+    fn analyse_sets(&self, chosen: &[Feasible], progress: Progress) -> Result<Vec<SetAnalysis>> {
+        try_map_in_order(chosen.par_iter(), |f| match self.analyse_set(f, progress) {
+            Ok(a) => Ok(SetAnalysis::Analysed(Box::new(a))),
+            Err(Error::Unbounded(u)) => Ok(SetAnalysis::Unbounded(u)),
+            Err(e) => Err(e),
+        })
+    }
+
+    /// The sizing loop and the full check of one chosen set; a confirmed
+    /// unbounded response is [`Error::Unbounded`].
+    fn analyse_set(&self, (set, sizes, mass): &Feasible, progress: Progress) -> Result<Analysed> {
         let (base, settings) = (self.base, &self.settings);
-        try_map_in_order(
-            chosen.par_iter(),
-            |(set, sizes, mass)| -> Result<Analysed> {
-                // The sets share the pool: their sweeps form fuller lane
-                // groups while several are in flight.
-                let _job = crate::analysis::lanes::OuterJob::start();
-                let full_check = |design: &Design, train: &GearTrain| {
-                    if set.phasing_range >= base.advisor.threshold {
-                        check_design(design, train, settings, progress)
-                    } else {
-                        screen(design, train, settings, progress)
-                    }
-                };
-                let (sizes, mass_kg, check, sizing_loop) = if base.rating.is_some() {
-                    let l = close_loop(
-                        base,
-                        set,
-                        sizes,
-                        *mass,
-                        &self.limits,
-                        settings,
-                        &full_check,
-                        progress,
-                    )?;
-                    (l.sizes, l.mass_kg, l.check, Some(l.summary))
-                } else {
-                    let design = candidate_design(base, set, sizes)?;
-                    let train = train_from_design(&design)?;
-                    let check = full_check(&design, &train)?;
-                    (sizes.clone(), *mass, check, None)
-                };
-                Ok(Analysed {
-                    sizes,
-                    mass_kg,
-                    evals: check.search.evals.clone(),
-                    check,
-                    sizing_loop,
-                })
-            },
-        )
+        // The sets share the pool: their sweeps form fuller lane groups
+        // while several are in flight.
+        let _job = crate::analysis::lanes::OuterJob::start();
+        let full_check = |design: &Design, train: &GearTrain| {
+            if set.phasing_range >= base.advisor.threshold {
+                check_design(design, train, settings, progress)
+            } else {
+                screen(design, train, settings, progress)
+            }
+            .map_err(|e| e.in_train(train))
+        };
+        let (sizes, mass_kg, check, sizing_loop) = if base.rating.is_some() {
+            let l = close_loop(
+                base,
+                set,
+                sizes,
+                *mass,
+                &self.limits,
+                settings,
+                &full_check,
+                progress,
+            )?;
+            (l.sizes, l.mass_kg, l.check, Some(l.summary))
+        } else {
+            let design = candidate_design(base, set, sizes)?;
+            let train = train_from_design(&design)?;
+            let check = full_check(&design, &train)?;
+            (sizes.clone(), *mass, check, None)
+        };
+        Ok(Analysed {
+            sizes,
+            mass_kg,
+            evals: check.search.evals.clone(),
+            check,
+            sizing_loop,
+        })
+    }
+
+    /// The candidates of the sets `chosen` from their analyses (in order);
+    /// a set whose band holds an unbounded response joins `unbounded`.
+    fn candidates(
+        &self,
+        chosen: &[Feasible],
+        analyses: Vec<SetAnalysis>,
+        unbounded: &mut Vec<Dropped>,
+    ) -> Result<Vec<Candidate>> {
+        let mut out = Vec::new();
+        for (f, a) in chosen.iter().zip(analyses) {
+            match a {
+                SetAnalysis::Analysed(a) => out.push(self.candidate(f, *a)?),
+                SetAnalysis::Unbounded(u) => unbounded.push(Dropped {
+                    teeth: f.0.teeth,
+                    reason: u.reason(),
+                }),
+            }
+        }
+        Ok(out)
     }
 
     /// The candidate of set `f` from its analysis.
@@ -921,19 +964,16 @@ impl<'a> Prepared<'a> {
     /// The recommendation from the analyses of the first selection (in
     /// order): a second selection sized with the model's `K_v` when no set
     /// of the first passes its rating (analysed here), then the ranking.
-    pub fn finish(self, first: Vec<Analysed>, progress: Progress) -> Result<Recommendation> {
+    pub fn finish(self, first: Vec<SetAnalysis>, progress: Progress) -> Result<Recommendation> {
         assert_eq!(
             first.len(),
             self.chosen.len(),
             "one analysis per chosen set"
         );
         let base = self.base;
-        let mut candidates = self
-            .chosen
-            .iter()
-            .zip(first)
-            .map(|(f, a)| self.candidate(f, a))
-            .collect::<Result<Vec<_>>>()?;
+        let mut unbounded = Vec::new();
+        let mut candidates = self.candidates(&self.chosen, first, &mut unbounded)?;
+        let mut dropped = self.dropped.clone();
         let mut selections = vec![Selection {
             k_v: None,
             feasible: self.feasible.len(),
@@ -941,7 +981,6 @@ impl<'a> Prepared<'a> {
             passing: candidates.iter().filter(|c| !fails(c)).count(),
             examples: Vec::new(),
         }];
-        let mut dropped = self.dropped.clone();
         // No set sized with ISO's K_v passes with the model's: size every
         // set again with the largest K_v the dynamics found, and analyse the
         // lightest of those that were not analysed yet.
@@ -959,14 +998,14 @@ impl<'a> Prepared<'a> {
                 SizingKv::Model { k_v, at_rpm }
             });
             let (feasible2, dropped2) = self.size_sets(kv)?;
-            let seen: Vec<[u32; 4]> = candidates.iter().map(|c| c.teeth).collect();
+            let seen: Vec<[u32; 4]> = candidates
+                .iter()
+                .map(|c| c.teeth)
+                .chain(unbounded.iter().map(|d| d.teeth))
+                .collect();
             let chosen2 = self.choose(&feasible2, &seen);
-            let more = self
-                .analyse_sets(&chosen2, progress)?
-                .into_iter()
-                .zip(&chosen2)
-                .map(|(a, f)| self.candidate(f, a))
-                .collect::<Result<Vec<_>>>()?;
+            let analysed2 = self.analyse_sets(&chosen2, progress)?;
+            let more = self.candidates(&chosen2, analysed2, &mut unbounded)?;
             selections.push(Selection {
                 k_v: Some(kv_values(&kv)),
                 feasible: feasible2.len(),
@@ -1025,6 +1064,7 @@ impl<'a> Prepared<'a> {
             dropped,
             dropped_count,
             candidates,
+            unbounded,
             selections,
             timing_s: [
                 (t1 - t0).as_secs_f64(),

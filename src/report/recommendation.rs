@@ -93,6 +93,16 @@ pub fn recommendation_report(
                     .unwrap_or_default(),
             );
         }
+        None if !rec.unbounded.is_empty() => {
+            let _ = writeln!(
+                md,
+                "## Decision\n\nNo recommendation: the model's response grows without bound on the band for \
+                 every analysed set ({}), so none has a steady vibration to rank. Add damping, lower the \
+                 transmission-error amplitudes or the load, or move the operating band off the speeds listed \
+                 below.\n",
+                rec.unbounded.len()
+            );
+        }
         None => {
             let _ = writeln!(
                 md,
@@ -172,6 +182,19 @@ pub fn recommendation_report(
         base.advisor.threshold,
         rec.candidates.iter().filter(|c| c.reference).count()
     );
+    if !rec.unbounded.is_empty() {
+        let _ = writeln!(
+            md,
+            "**Dropped after analysis** ({} set(s)): the model's response on the band grows without bound, \
+             so there is no steady vibration to rank them by (each divergence repeated from the same start \
+             state with a finer step; add damping or move the band off that speed to consider them):\n",
+            rec.unbounded.len()
+        );
+        for d in &rec.unbounded {
+            let _ = writeln!(md, "- {:?}: {}", d.teeth, d.reason);
+        }
+        md.push('\n');
+    }
     if let Some(c) = rec.candidates.first() {
         let _ = writeln!(
             md,
@@ -191,7 +214,12 @@ pub fn recommendation_report(
             resonance_section(&c.check)
         );
     }
-    if rec.candidates.is_empty() {
+    if rec.candidates.is_empty() && !rec.unbounded.is_empty() {
+        let _ = writeln!(
+            md,
+            "**No tooth set with a bounded response**: every analysed set was dropped (above).\n"
+        );
+    } else if rec.candidates.is_empty() {
         let _ = writeln!(
             md,
             "**No feasible tooth set.** Reasons of the first dropped sets:\n"

@@ -917,7 +917,7 @@ pub fn design_review_with_check(
 }
 
 /// The review of a design whose band holds an unbounded response
-/// ([`crate::analysis::unbounded::confirm`]): the decision, the evidence,
+/// ([`crate::analysis::unbounded::Unbounded`]): the decision, the evidence,
 /// the inputs and the footer; no phasing section, since there is no
 /// steady vibration to rank mountings by.
 pub fn unbounded_review(
