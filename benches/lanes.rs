@@ -12,6 +12,10 @@
 //! contraction, `-mfma` where the CPU has FMA) and checks that its final state
 //! equals the Rust scalar path's bit for bit, so both do the same work.
 //! Without a C compiler (`$CC`, else `cc`) that part is skipped with a note.
+//!
+//! Group `window`: 4 lanes of the widest instruction set, 201 Tp as 200 Tp
+//! of transient and 1 of window, then as 1 and 200: the difference is what
+//! the window's observation (the moments of 10 quantities) costs a step.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use gearopt::analysis::lanes::{Isa, simulate_lanes};
@@ -157,6 +161,29 @@ fn bench(c: &mut Criterion) {
         });
     }
     g.finish();
+    // What the window's observation costs: the same 40,200 steps of 4
+    // lanes as 200 Tp of transient and 1 Tp of window, and as 1 Tp of
+    // transient and 200 Tp of window (widest instruction set).
+    if let Some(&isa) = Isa::supported().last() {
+        let phis = &phis[..4];
+        let mut g = c.benchmark_group("window");
+        g.sample_size(10);
+        g.throughput(Throughput::Elements(4 * 201 * 200));
+        for (name, t, m) in [("transient", 200, 1), ("window", 1, 200)] {
+            let s = SimSettings {
+                transient: Transient::Fixed(t),
+                measure_periods: m,
+                ..s
+            };
+            g.bench_function(format!("{isa:?}/L4/{name}"), |b| {
+                b.iter(|| {
+                    simulate_lanes::<4>(&train, black_box(0.9), phis, &s, &[[0.0; 6]; 4], isa)
+                        .unwrap()
+                })
+            });
+        }
+        g.finish();
+    }
 }
 
 criterion_group!(benches, bench);
