@@ -740,19 +740,7 @@ fn lanes_of_several_trains_must_differ_only_in_the_error_amplitudes() {
 
 /// stdout of `gearopt ARGS --json --quiet` with `threads` rayon threads.
 fn json_with_threads(args: &[&str], threads: &str) -> Vec<u8> {
-    let out = assert_cmd::Command::cargo_bin("gearopt")
-        .unwrap()
-        .env("RAYON_NUM_THREADS", threads)
-        .args(args)
-        .args(["--json", "--quiet"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out.stdout
+    common::gearopt_json_bytes(args, &[("RAYON_NUM_THREADS", threads)])
 }
 
 #[test]

@@ -47,8 +47,15 @@ pub fn fixed(transient_tp: u32, measure_tp: u32, n_p: u32) -> gearopt::analysis:
 /// `gearopt ARGS --json --quiet` through the built binary, which must
 /// succeed (else the test fails with its stderr): the JSON it printed.
 pub fn gearopt_json(args: &[&str]) -> serde_json::Value {
+    serde_json::from_slice(&gearopt_json_bytes(args, &[])).unwrap()
+}
+
+/// stdout of `gearopt ARGS --json --quiet` with the environment variables
+/// `envs` set, which must succeed (else the test fails with its stderr).
+pub fn gearopt_json_bytes(args: &[&str], envs: &[(&str, &str)]) -> Vec<u8> {
     let out = assert_cmd::Command::cargo_bin("gearopt")
         .unwrap()
+        .envs(envs.iter().copied())
         .args(args)
         .args(["--json", "--quiet"])
         .output()
@@ -58,5 +65,5 @@ pub fn gearopt_json(args: &[&str]) -> serde_json::Value {
         "{args:?}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    serde_json::from_slice(&out.stdout).unwrap()
+    out.stdout
 }
