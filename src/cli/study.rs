@@ -98,8 +98,13 @@ pub struct RatioRow {
     pub enumerated: usize,
     /// Sets that passed sizing.
     pub feasible: usize,
-    /// Sets analysed with the dynamics.
+    /// Sets analysed with the dynamics that gave a candidate.
     pub analysed: usize,
+    /// Sets analysed and dropped because the model's response on their
+    /// band grows without bound (the ratio report's "Dropped after
+    /// analysis").
+    #[serde(default)]
+    pub unbounded: usize,
     /// Of those, the sets that pass their rating.
     pub passing: usize,
     /// Rank 1, if any set was feasible.
@@ -215,6 +220,7 @@ fn row(ratio: &str, rec: &Recommendation, files: Vec<(String, String)>) -> Ratio
         enumerated: rec.enumerated,
         feasible: rec.feasible,
         analysed: rec.candidates.len(),
+        unbounded: rec.unbounded.len(),
         passing: rec
             .candidates
             .iter()
@@ -367,15 +373,22 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
                 verdict_short(b),
                 b.rating
             )?,
-            None => outln!(
-                "  {:>8} {:>6} {:>14}",
-                r.ratio,
-                r.enumerated,
-                "no feasible set"
-            )?,
+            None => outln!("  {:>8} {:>6} {}", r.ratio, r.enumerated, no_set(r))?,
         }
     }
     Ok(())
+}
+
+/// Why a ratio has no rank 1.
+fn no_set(r: &RatioRow) -> String {
+    if r.unbounded > 0 {
+        format!(
+            "no set with a bounded response ({} dropped after analysis, see its report)",
+            r.unbounded
+        )
+    } else {
+        "no feasible set".into()
+    }
 }
 
 fn teeth(t: [u32; 4]) -> String {
@@ -395,7 +408,7 @@ fn csv(rows: &[RatioRow]) -> String {
     let mut s = String::from(
         "ratio,enumerated,feasible,analysed,passing,z1,z2,z3,z4,exact_ratio,module1_mm,module2_mm,\
          face_width1_mm,face_width2_mm,mass_kg,vibration_mm_s,phasing_range,phasing_matters,\
-         mounting_angle_deg,reduction_vs_worst_pct,uncertainty_pp,iso6336_pass\n",
+         mounting_angle_deg,reduction_vs_worst_pct,uncertainty_pp,iso6336_pass,unbounded\n",
     );
     for r in rows {
         let _ = write!(
@@ -405,7 +418,7 @@ fn csv(rows: &[RatioRow]) -> String {
         );
         match &r.best {
             Some(b) => {
-                let _ = writeln!(
+                let _ = write!(
                     s,
                     ",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                     b.teeth[0],
@@ -429,8 +442,9 @@ fn csv(rows: &[RatioRow]) -> String {
                     b.passes.map(|p| p.to_string()).unwrap_or_default()
                 );
             }
-            None => s.push_str(",,,,,,,,,,,,,,,,,\n"),
+            None => s.push_str(",,,,,,,,,,,,,,,,,"),
         }
+        let _ = writeln!(s, ",{}", r.unbounded);
     }
     s
 }
@@ -596,8 +610,11 @@ fn catalogue(
             None => {
                 let _ = writeln!(
                     md,
-                    "| {} | {} | no feasible set | | | | | | | | {} |",
-                    r.ratio, r.enumerated, link
+                    "| {} | {} | {} | | | | | | | | {} |",
+                    r.ratio,
+                    r.enumerated,
+                    no_set(r),
+                    link
                 );
             }
         }
@@ -629,7 +646,7 @@ fn catalogue(
 
 #[cfg(test)]
 mod tests {
-    use super::ratio_list;
+    use super::{RatioRow, csv, no_set, ratio_list};
 
     #[test]
     fn ratio_ranges_are_exact_decimals() {
@@ -650,5 +667,35 @@ mod tests {
         ] {
             assert!(ratio_list(bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn a_ratio_whose_sets_are_all_unbounded_says_so() {
+        let mut r = RatioRow {
+            ratio: "2.57".into(),
+            enumerated: 10,
+            feasible: 3,
+            analysed: 0,
+            unbounded: 3,
+            passing: 0,
+            best: None,
+            folder: "ratio-2.57".into(),
+            files: Vec::new(),
+        };
+        assert_eq!(
+            no_set(&r),
+            "no set with a bounded response (3 dropped after analysis, see its report)"
+        );
+        let text = csv(std::slice::from_ref(&r));
+        let lines: Vec<&str> = text.lines().collect();
+        assert!(lines[0].ends_with(",iso6336_pass,unbounded"));
+        assert_eq!(lines[1], "2.57,10,3,0,0,,,,,,,,,,,,,,,,,,3");
+        assert_eq!(
+            lines[0].split(',').count(),
+            lines[1].split(',').count(),
+            "{text}"
+        );
+        r.unbounded = 0;
+        assert_eq!(no_set(&r), "no feasible set");
     }
 }
