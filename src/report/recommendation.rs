@@ -35,6 +35,19 @@ pub struct ReportMeta<'a> {
     pub stem: &'a str,
 }
 
+/// "N analysed sets", or with sets dropped after analysis "N ranked sets
+/// (of M analysed, U dropped for an unbounded response)".
+fn ranked_words(rec: &Recommendation) -> String {
+    let n = rec.candidates.len();
+    match rec.unbounded.len() {
+        0 => format!("{n} analysed sets"),
+        u => format!(
+            "{n} ranked sets ({} analysed, {u} dropped for an unbounded response)",
+            n + u
+        ),
+    }
+}
+
 /// The report: inputs, counts, the ranked table, one section per top
 /// candidate, footer.
 pub fn recommendation_report(
@@ -63,12 +76,12 @@ pub fn recommendation_report(
                 set_words(c),
                 if c.rating.is_some() {
                     format!(
-                        "{} of {} analysed sets that pass their ISO 6336 rating with the model's dynamic factor",
+                        "{} of {} that pass their ISO 6336 rating with the model's dynamic factor",
                         rec.candidates.iter().filter(|c| passes(c)).count(),
-                        rec.candidates.len()
+                        ranked_words(rec)
                     )
                 } else {
-                    format!("{} analysed sets", rec.candidates.len())
+                    ranked_words(rec)
                 },
                 c.decision
             );
@@ -79,13 +92,13 @@ pub fn recommendation_report(
             });
             let _ = writeln!(
                 md,
-                "## Decision\n\n**Do not build any of the {} analysed sets: none passes its ISO 6336 rating with the \
+                "## Decision\n\n**Do not build any of the {}: none passes its ISO 6336 rating with the \
                  dynamic factor the model predicts over the band.** The sizing cannot give these gears enough load \
                  capacity within the base design's [limits]. Rank 1, {}, fails: {}.{outcome} What would change it: larger limits (face width, centre \
                  distance, module), lower transmission error (accuracy grade, profile modification), more damping, or \
                  a speed band clear of the resonances listed below; the loop of every candidate is in the table and its \
                  section.\n",
-                rec.candidates.len(),
+                ranked_words(rec),
                 set_words(c),
                 c.rating
                     .as_ref()
@@ -169,7 +182,7 @@ pub fn recommendation_report(
         "Enumeration: {filters}. {} tooth sets within the tolerance; the {} lightest by the continuous mass \
          bound were sized exactly (clarabel geometric program, modules snapped to ISO 54), {} of them feasible \
          ({} dropped{}); the {} lightest feasible sets with Phi_2 >= {} (phasing can matter) and the {} lightest with \
-         Phi_2 below it (phasing-free references, marked *ref*) were analysed with the dynamic model and ranked.\n",
+         Phi_2 below it (phasing-free references, marked *ref*) were analysed with the dynamic model and ranked{}.\n",
         rec.enumerated,
         rec.sized,
         rec.feasible,
@@ -180,7 +193,11 @@ pub fn recommendation_report(
             .unwrap_or_default(),
         rec.candidates.iter().filter(|c| !c.reference).count(),
         base.advisor.threshold,
-        rec.candidates.iter().filter(|c| c.reference).count()
+        rec.candidates.iter().filter(|c| c.reference).count(),
+        match rec.unbounded.len() {
+            0 => String::new(),
+            u => format!("; {u} more set(s) analysed and dropped (below)"),
+        }
     );
     if !rec.unbounded.is_empty() {
         let _ = writeln!(
