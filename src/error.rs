@@ -66,6 +66,8 @@ pub enum Error {
 pub struct Origin {
     /// Dimensionless stage-1 mesh frequency `Omega1`.
     pub omega1: f64,
+    /// The same speed as input speed (rpm), for a physical design.
+    pub input_rpm: Option<f64>,
     /// Stage-2 phasing (cycles).
     pub phi2: f64,
     /// The state it started from at tau = 0, `[q1, q2, q3, q1', q2',
@@ -110,13 +112,19 @@ fn diverged_text(tau: f64, step: u64, limit: f64, at: Option<&Origin>) -> String
              amplitudes"
         );
     };
-    let (w, p) = (o.omega1, o.phi2);
+    let p = o.phi2;
+    // The speed as the user gave it: input rpm with Omega1 beside it
+    // (physical designs), else Omega1 as given.
+    let w = match o.input_rpm {
+        Some(rpm) => format!("{rpm:.0} rpm (Omega1 = {:.7})", o.omega1),
+        None => format!("Omega1 = {}", o.omega1),
+    };
     match o.repeat {
         Repeat::Diverged {
             steps_per_period: [n, n2],
             tau: tau2,
         } => format!(
-            "the response grows without bound for Omega1 = {w}, phi2 = {p}: the state exceeded {limit:e} at \
+            "the response grows without bound for {w}, phi2 = {p}: the state exceeded {limit:e} at \
              tau = {tau:.6} (step {step}) with {n} steps per Tp and at tau = {tau2:.6} when run again from \
              the same start state with {n2} (at least twice as many and 50 per period of the fastest \
              natural mode), so it is the model's response, not the step's: check the design's damping, \
@@ -125,12 +133,12 @@ fn diverged_text(tau: f64, step: u64, limit: f64, at: Option<&Origin>) -> String
         Repeat::Bounded {
             steps_per_period: [n, n2],
         } => format!(
-            "integration diverged for Omega1 = {w}, phi2 = {p} at tau = {tau:.6} (step {step}): the state \
+            "integration diverged for {w}, phi2 = {p} at tau = {tau:.6} (step {step}): the state \
              exceeded {limit:e} with {n} steps per Tp but stayed bounded when run again from the same start \
              state with {n2}: the step is too coarse, set steps_per_period to \"auto\" or to at least {n2}"
         ),
         Repeat::NotRun => format!(
-            "integration diverged for Omega1 = {w}, phi2 = {p} at tau = {tau:.6} (step {step}): state is \
+            "integration diverged for {w}, phi2 = {p} at tau = {tau:.6} (step {step}): state is \
              not finite or exceeds {limit:e} (the start state already did, or a step fine enough to tell \
              the model from the step would need more than the maximum steps per Tp)"
         ),
@@ -187,10 +195,18 @@ impl Error {
     /// This error with the simulation it came from: a [`Error::Diverged`]
     /// without one gets its [`Origin`] (`omega1` dimensionless, `phi2` in
     /// cycles, start state `y0`, and `repeat`, the same simulation run
-    /// again with a finer step), so the user learns which speed and
-    /// phasing to look at and whether the model or the step diverged;
-    /// every other error is returned unchanged.
-    pub fn at_point(self, omega1: f64, phi2: f64, y0: &[f64; 6], repeat: Repeat) -> Self {
+    /// again with a finer step; `input_rpm` is the speed in rpm of a
+    /// physical design), so the user learns which speed and phasing to
+    /// look at and whether the model or the step diverged; every other
+    /// error is returned unchanged.
+    pub fn at_point(
+        self,
+        omega1: f64,
+        input_rpm: Option<f64>,
+        phi2: f64,
+        y0: &[f64; 6],
+        repeat: Repeat,
+    ) -> Self {
         match self {
             Error::Diverged {
                 tau,
@@ -203,6 +219,7 @@ impl Error {
                 limit,
                 at: Some(Box::new(Origin {
                     omega1,
+                    input_rpm,
                     phi2,
                     y0: *y0,
                     repeat,

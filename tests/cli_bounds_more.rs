@@ -478,6 +478,8 @@ mod reference {
     pub struct SweepOut<'a> {
         pub design: &'a str,
         pub points: Vec<PointOut<'a>>,
+        /// The points whose response grows without bound.
+        pub unbounded: Vec<gearopt::analysis::sweep::UnboundedPoint>,
     }
 
     #[derive(serde::Serialize)]
@@ -536,6 +538,7 @@ fn streamed_sweep_and_decline_outputs_match_the_buffered_ones() {
                 speed_rpm: None,
             })
             .collect(),
+        unbounded: Vec::new(),
     })
     .unwrap()
         + "\n";

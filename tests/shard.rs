@@ -521,3 +521,28 @@ fn parts_do_not_depend_on_the_thread_count() {
     }
     assert!(parts[0] == parts[1] && parts[1] == parts[2]);
 }
+
+#[test]
+fn a_map_with_an_unbounded_line_merges_to_the_unsharded_outputs() {
+    // The EV reducer with 0.1 % mesh damping: the run-up of phi2 = 0.1
+    // grows without bound at 11000 rpm (tests/unbounded.rs); the shards
+    // carry the finding, and the merge writes what one run writes.
+    let design = concat!(env!("CARGO_MANIFEST_DIR"), "/designs/ev-reducer.toml");
+    let args = [
+        "sweep",
+        design,
+        "--set",
+        "mesh.damping_ratio=[0.001,0.001]",
+        "--set",
+        "teeth=[23,33,18,32]",
+        "--speed-rpm",
+        "9000:12000:250",
+        "--phi2",
+        "0:0.1:0.05",
+        "--direction",
+        "both",
+    ];
+    let tmp = sharded_equals_unsharded(&args, "weak", &[2, 3], true);
+    let csv = std::fs::read_to_string(tmp.path().join("reference/sweep.csv")).unwrap();
+    assert_eq!(csv.matches(",unbounded,").count(), 1);
+}

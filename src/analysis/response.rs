@@ -1140,7 +1140,8 @@ pub(crate) fn locate(
         }
         _ => Repeat::NotRun,
     };
-    e.at_point(omega1, phi2, y0, repeat)
+    let rpm = train.physical.as_ref().map(|p| p.rpm_from_omega1(omega1));
+    e.at_point(omega1, rpm, phi2, y0, repeat)
 }
 
 /// [`simulate`] without the operating point in a divergence error.

@@ -14,6 +14,7 @@
 
 use super::lanes::{self, Isa};
 use super::response::{Dofs, Period, Response, SimSettings, simulate};
+use super::unbounded::Unbounded;
 use crate::error::{Error, Result};
 use crate::model::GearTrain;
 use crate::par::try_map_in_order;
@@ -134,8 +135,92 @@ fn check_values(field: &str, v: &[f64]) -> Result<()> {
     Ok(())
 }
 
+/// A point of a map ([`sweep_map`]): its response summary, or the finding
+/// that the response grows without bound there.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MapPoint {
+    /// A bounded response.
+    Bounded(SweepPoint),
+    /// The response grows without bound: no steady state to measure.
+    Unbounded(UnboundedPoint),
+}
+
+/// A point of a map whose response grows without bound (a divergence that
+/// a finer step confirmed, [`Unbounded`]). On a continuation line it is the
+/// line's last point: there is no state to start the next speed from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UnboundedPoint {
+    /// How the point was started.
+    pub direction: Direction,
+    /// The divergence, with both steps and the start state.
+    #[serde(flatten)]
+    pub finding: Unbounded,
+}
+
+impl MapPoint {
+    /// Stage-1 dimensionless mesh frequency of the point.
+    pub fn omega1(&self) -> f64 {
+        match self {
+            MapPoint::Bounded(p) => p.omega1,
+            MapPoint::Unbounded(u) => u.finding.omega1,
+        }
+    }
+
+    /// Stage-2 phasing (cycles) of the point.
+    pub fn phi2(&self) -> f64 {
+        match self {
+            MapPoint::Bounded(p) => p.phi2,
+            MapPoint::Unbounded(u) => u.finding.phi2,
+        }
+    }
+
+    /// How the point was started.
+    pub fn direction(&self) -> Direction {
+        match self {
+            MapPoint::Bounded(p) => p.direction,
+            MapPoint::Unbounded(u) => u.direction,
+        }
+    }
+}
+
+/// What a sweep does at a point whose response grows without bound.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum OnUnbounded {
+    /// The sweep fails with the divergence ([`sweep`]).
+    Fail,
+    /// The point is marked and its line ends there; the other lines run on
+    /// ([`sweep_map`]).
+    Mark,
+}
+
+/// A line of a sweep as run: its points, and the error that ended it
+/// early with the direction it was run in (its other lines, in the
+/// direction after it, were not run). An independent point is a line of
+/// one point.
+struct LineOut {
+    points: Vec<SweepPoint>,
+    end: Option<(Direction, Error)>,
+}
+
+impl LineOut {
+    fn new() -> Self {
+        LineOut {
+            points: Vec::new(),
+            end: None,
+        }
+    }
+}
+
+/// Whether `e` ends only its own line under `on` (a confirmed unbounded
+/// response that a map marks), rather than the sweep.
+fn ends_only_its_line(train: &GearTrain, on: OnUnbounded, e: &Error) -> bool {
+    on == OnUnbounded::Mark && Unbounded::from_error(train, e).is_some()
+}
+
 /// One continuation line (or the independent points of one `phi2`), with
-/// the final state of its last point.
+/// the final state of its last point, ended by the first point that fails.
+#[allow(clippy::too_many_arguments)]
 fn line(
     train: &GearTrain,
     omegas: &[f64],
@@ -144,25 +229,32 @@ fn line(
     settings: &SimSettings,
     y0: &[f64; 6],
     progress: Progress,
-) -> Result<(Vec<SweepPoint>, [f64; 6])> {
+    out: &mut LineOut,
+) -> [f64; 6] {
     let order: Vec<f64> = match direction {
         Direction::Down => omegas.iter().rev().copied().collect(),
         _ => omegas.to_vec(),
     };
     let mut state = *y0;
-    let mut out = Vec::with_capacity(order.len());
     for &w in &order {
         let start = if direction == Direction::Independent {
             y0
         } else {
             &state
         };
-        let r = simulate(train, w, phi2, settings, start, None)?;
-        state = r.final_state;
-        out.push(SweepPoint::new(&r, direction));
-        progress(1);
+        match simulate(train, w, phi2, settings, start, None) {
+            Ok(r) => {
+                state = r.final_state;
+                out.points.push(SweepPoint::new(&r, direction));
+                progress(1);
+            }
+            Err(e) => {
+                out.end = Some((direction, e));
+                break;
+            }
+        }
     }
-    Ok((out, state))
+    state
 }
 
 /// Sweep `Omega1` over `omegas` (in the given order, ascending expected for
@@ -176,6 +268,10 @@ fn line(
 /// The points of one speed run in SIMD lanes (independent points, or the
 /// continuation lines of several phasings walking the speeds together),
 /// with results bit-identical to [`sweep_scalar`].
+///
+/// The error is that of the first failing point in output order, a
+/// response that grows without bound included ([`sweep_map`] marks those
+/// instead).
 pub fn sweep(
     train: &GearTrain,
     omegas: &[f64],
@@ -185,7 +281,18 @@ pub fn sweep(
     y0: &[f64; 6],
     progress: Progress,
 ) -> Result<Vec<SweepPoint>> {
-    sweep_with(train, omegas, phis, mode, settings, y0, progress, true)
+    let lines = sweep_with(
+        train,
+        omegas,
+        phis,
+        mode,
+        settings,
+        y0,
+        progress,
+        true,
+        OnUnbounded::Fail,
+    )?;
+    points_of(lines)
 }
 
 /// [`sweep`] with one scalar simulation per point: the reference the lane
@@ -199,9 +306,114 @@ pub fn sweep_scalar(
     y0: &[f64; 6],
     progress: Progress,
 ) -> Result<Vec<SweepPoint>> {
-    sweep_with(train, omegas, phis, mode, settings, y0, progress, false)
+    let lines = sweep_with(
+        train,
+        omegas,
+        phis,
+        mode,
+        settings,
+        y0,
+        progress,
+        false,
+        OnUnbounded::Fail,
+    )?;
+    points_of(lines)
 }
 
+/// [`sweep`] as a map: a point whose response grows without bound (a
+/// divergence that a finer step confirmed) is marked
+/// ([`MapPoint::Unbounded`]) instead of failing the sweep. An independent
+/// point stands alone; on a continuation line it is the line's last point
+/// (there is no state to go on from: with [`Sweep::Both`] the run-down of
+/// that phasing is not run either), and the other lines run on. Every
+/// other error (a step too coarse, a divergence that a finer step does not
+/// confirm) fails the sweep as in [`sweep`]. Same order and lanes as
+/// [`sweep`], the points grouped by line: one vector per phasing of a
+/// continuation sweep (its directions in order), one per point of an
+/// independent one.
+pub fn sweep_map(
+    train: &GearTrain,
+    omegas: &[f64],
+    phis: &[f64],
+    mode: Sweep,
+    settings: &SimSettings,
+    y0: &[f64; 6],
+    progress: Progress,
+) -> Result<Vec<Vec<MapPoint>>> {
+    let lines = sweep_with(
+        train,
+        omegas,
+        phis,
+        mode,
+        settings,
+        y0,
+        progress,
+        true,
+        OnUnbounded::Mark,
+    )?;
+    map_points_of(train, lines)
+}
+
+/// [`sweep_map`] with one scalar simulation per point (the reference of
+/// the lane path, bit for bit).
+pub fn sweep_map_scalar(
+    train: &GearTrain,
+    omegas: &[f64],
+    phis: &[f64],
+    mode: Sweep,
+    settings: &SimSettings,
+    y0: &[f64; 6],
+    progress: Progress,
+) -> Result<Vec<Vec<MapPoint>>> {
+    let lines = sweep_with(
+        train,
+        omegas,
+        phis,
+        mode,
+        settings,
+        y0,
+        progress,
+        false,
+        OnUnbounded::Mark,
+    )?;
+    map_points_of(train, lines)
+}
+
+/// The points of the lines in order; the first error in that order fails.
+fn points_of(lines: Vec<LineOut>) -> Result<Vec<SweepPoint>> {
+    let mut out = Vec::new();
+    for l in lines {
+        if let Some((_, e)) = l.end {
+            return Err(e);
+        }
+        out.extend(l.points);
+    }
+    Ok(out)
+}
+
+/// The points of each line in order, a line's confirmed unbounded end
+/// marked after its points; the first other error in that order fails.
+fn map_points_of(train: &GearTrain, lines: Vec<LineOut>) -> Result<Vec<Vec<MapPoint>>> {
+    let mut out = Vec::with_capacity(lines.len());
+    for l in lines {
+        let mut v: Vec<MapPoint> = l.points.into_iter().map(MapPoint::Bounded).collect();
+        if let Some((direction, e)) = l.end {
+            match Unbounded::from_error(train, &e) {
+                Some(finding) => v.push(MapPoint::Unbounded(UnboundedPoint { direction, finding })),
+                None => return Err(e),
+            }
+        }
+        out.push(v);
+    }
+    Ok(out)
+}
+
+/// The lines of a sweep in output order (one per independent point, one
+/// per phasing of a continuation sweep). Under [`OnUnbounded::Fail`] the
+/// lines after the first failing one in output order may be cut short
+/// (their results come after its error); under [`OnUnbounded::Mark`] so
+/// may those after the first failure that is not a confirmed unbounded
+/// response.
 #[allow(clippy::too_many_arguments)]
 fn sweep_with(
     train: &GearTrain,
@@ -212,14 +424,15 @@ fn sweep_with(
     y0: &[f64; 6],
     progress: Progress,
     use_lanes: bool,
-) -> Result<Vec<SweepPoint>> {
+    on: OnUnbounded,
+) -> Result<Vec<LineOut>> {
     check_values("omega1", omegas)?;
     check_values("phi2", phis)?;
     if use_lanes {
         return if mode == Sweep::Independent {
             independent_lanes(train, omegas, phis, settings, y0, progress)
         } else {
-            continuation_lanes(train, omegas, phis, mode, settings, y0, progress)
+            continuation_lanes(train, omegas, phis, mode, settings, y0, progress, on)
         };
     }
     if mode == Sweep::Independent {
@@ -228,33 +441,50 @@ fn sweep_with(
             .iter()
             .flat_map(|&p| omegas.iter().map(move |&w| (p, w)))
             .collect();
-        // The error is that of the first failing point in output order,
-        // as in the lanes.
-        return try_map_in_order(points.par_iter(), |&(p, w)| {
-            let r = simulate(train, w, p, settings, y0, None)?;
-            progress(1);
-            Ok(SweepPoint::new(&r, Direction::Independent))
-        });
+        return Ok(points
+            .par_iter()
+            .map(|&(p, w)| {
+                let mut out = LineOut::new();
+                match simulate(train, w, p, settings, y0, None) {
+                    Ok(r) => {
+                        out.points.push(SweepPoint::new(&r, Direction::Independent));
+                        progress(1);
+                    }
+                    Err(e) => out.end = Some((Direction::Independent, e)),
+                }
+                out
+            })
+            .collect());
     }
-    // The error is that of the first failing phasing in output order, as
-    // in the lanes.
-    let per_phi = try_map_in_order(phis.par_iter(), |&p| {
-        let mut start = *y0;
-        let mut out = Vec::new();
-        for &d in mode.directions() {
-            let (points, last) = line(train, omegas, p, d, settings, &start, progress)?;
-            start = last;
-            out.extend(points);
-        }
-        Ok(out)
-    })?;
-    Ok(per_phi.into_iter().flatten().collect())
+    // Once a phasing has failed (beyond what `on` marks), the phasings
+    // after it in output order may stop, as in the lanes.
+    let first_failed = std::sync::atomic::AtomicUsize::new(usize::MAX);
+    Ok(phis
+        .par_iter()
+        .enumerate()
+        .map(|(i, &p)| {
+            let mut out = LineOut::new();
+            if i > first_failed.load(std::sync::atomic::Ordering::Relaxed) {
+                return out;
+            }
+            let mut start = *y0;
+            for &d in mode.directions() {
+                start = line(train, omegas, p, d, settings, &start, progress, &mut out);
+                if let Some((_, e)) = &out.end {
+                    if !ends_only_its_line(train, on, e) {
+                        first_failed.fetch_min(i, std::sync::atomic::Ordering::Relaxed);
+                    }
+                    break;
+                }
+            }
+            out
+        })
+        .collect())
 }
 
 /// The independent points of [`sweep`] in lanes: for each speed the phasings
 /// in groups of [`lanes::group_sizes`], rayon over the groups, output by
-/// `phi2`, then `omega1`. The first failing point in output order is the
-/// error.
+/// `phi2`, then `omega1`, one line per point.
 fn independent_lanes(
     train: &GearTrain,
     omegas: &[f64],
@@ -262,7 +492,7 @@ fn independent_lanes(
     settings: &SimSettings,
     y0: &[f64; 6],
     progress: Progress,
-) -> Result<Vec<SweepPoint>> {
+) -> Result<Vec<LineOut>> {
     let isa = Isa::detect();
     let threads = lanes::free_threads();
     let sizes = lanes::group_sizes(phis.len(), isa, threads.div_ceil(omegas.len()));
@@ -296,21 +526,26 @@ fn independent_lanes(
             slots[(start + k) * omegas.len() + i] = Some(r);
         }
     }
-    slots
+    Ok(slots
         .into_iter()
         .map(|s| {
-            let r = s.expect("every point belongs to one group")?;
-            Ok(SweepPoint::new(&r, Direction::Independent))
+            let mut out = LineOut::new();
+            match s.expect("every point belongs to one group") {
+                Ok(r) => out.points.push(SweepPoint::new(&r, Direction::Independent)),
+                Err(e) => out.end = Some((Direction::Independent, e)),
+            }
+            out
         })
-        .collect()
+        .collect())
 }
 
 /// The continuation lines of [`sweep`] in lanes: the phasings in groups of
 /// [`lanes::group_sizes`] walk the speed sequence together (rayon over the
 /// groups), each lane starting every speed from its own previous final
 /// state. A phasing whose point fails leaves its group (its line ends there,
-/// as the scalar line does); the first failing phasing in input order is
-/// the error.
+/// as the scalar line does); once a phasing has failed beyond what `on`
+/// marks, the lines after it in output order stop, those before it run on.
+#[allow(clippy::too_many_arguments)]
 fn continuation_lanes(
     train: &GearTrain,
     omegas: &[f64],
@@ -319,18 +554,16 @@ fn continuation_lanes(
     settings: &SimSettings,
     y0: &[f64; 6],
     progress: Progress,
-) -> Result<Vec<SweepPoint>> {
+    on: OnUnbounded,
+) -> Result<Vec<LineOut>> {
     let isa = Isa::detect();
     let sizes = lanes::group_sizes(phis.len(), isa, lanes::free_threads());
     let starts = lanes::group_starts(&sizes);
-    // The sweep's error is that of the first failing phasing in output
-    // order (as in `sweep_scalar`): once a phasing has failed, the lines
-    // after it stop, those before it run on.
     let first_failed = std::sync::atomic::AtomicUsize::new(usize::MAX);
-    let per_group: Vec<Vec<Result<Vec<SweepPoint>>>> =
+    let per_group: Vec<Vec<LineOut>> =
         try_map_in_order(starts.par_iter().zip(&sizes), |(&first, &n)| {
             let group = &phis[first..first + n];
-            let mut lines: Vec<Result<Vec<SweepPoint>>> = (0..n).map(|_| Ok(Vec::new())).collect();
+            let mut lines: Vec<LineOut> = (0..n).map(|_| LineOut::new()).collect();
             let mut state = vec![*y0; n];
             for &d in mode.directions() {
                 let order: Vec<f64> = match d {
@@ -340,7 +573,7 @@ fn continuation_lanes(
                 for &w in &order {
                     let stop = first_failed.load(std::sync::atomic::Ordering::Relaxed);
                     let active: Vec<usize> = (0..n)
-                        .filter(|&k| lines[k].is_ok() && first + k < stop)
+                        .filter(|&k| lines[k].end.is_none() && first + k < stop)
                         .collect();
                     if active.is_empty() {
                         break;
@@ -352,14 +585,14 @@ fn continuation_lanes(
                         match r {
                             Ok(r) => {
                                 state[k] = r.final_state;
-                                if let Ok(v) = &mut lines[k] {
-                                    v.push(SweepPoint::new(&r, d));
-                                }
+                                lines[k].points.push(SweepPoint::new(&r, d));
                             }
                             Err(e) => {
-                                lines[k] = Err(e);
-                                first_failed
-                                    .fetch_min(first + k, std::sync::atomic::Ordering::Relaxed);
+                                if !ends_only_its_line(train, on, &e) {
+                                    first_failed
+                                        .fetch_min(first + k, std::sync::atomic::Ordering::Relaxed);
+                                }
+                                lines[k].end = Some((d, e));
                             }
                         }
                     }
@@ -368,13 +601,7 @@ fn continuation_lanes(
             }
             Ok(lines)
         })?;
-    // Lines before the first failure ran to the end; those after it may
-    // have stopped early, but the error comes first.
-    let mut out = Vec::with_capacity(phis.len() * omegas.len() * mode.directions().len());
-    for line in per_group.into_iter().flatten() {
-        out.extend(line?);
-    }
-    Ok(out)
+    Ok(per_group.into_iter().flatten().collect())
 }
 
 /// The continuation sweeps of one phasing `phi2` on the speeds `coarse`

@@ -61,7 +61,17 @@ pub fn sweep_plots(
     omegas: &[f64],
     phis: &[f64],
     points: &[SweepPoint],
+    unbounded: usize,
 ) -> Result<()> {
+    // Points whose response grows without bound have no value to draw.
+    let (line_note, map_note) = if unbounded == 0 {
+        (String::new(), String::new())
+    } else {
+        (
+            format!("; {unbounded} unbounded, not drawn"),
+            format!("; white: {unbounded} unbounded"),
+        )
+    };
     let mut directions: Vec<Direction> = Vec::new();
     for p in points {
         if !directions.contains(&p.direction) {
@@ -100,7 +110,7 @@ pub fn sweep_plots(
             format!("{} phasings", phis.len())
         };
         for dof in 0..3 {
-            let title = |k: usize| format!("{name}: RMS of {} ({phasing})", DOF[k]);
+            let title = |k: usize| format!("{name}: RMS of {} ({phasing}{line_note})", DOF[k]);
             let svg = panels(
                 &[
                     (axes(title(dof), x_label, &rms_label(dof)), series(dof)),
@@ -145,7 +155,7 @@ pub fn sweep_plots(
         };
         for (k, dof) in DOF.iter().enumerate() {
             let title = format!(
-                "{name}: RMS of {dof} over speed and phi2 ({})",
+                "{name}: RMS of {dof} over speed and phi2 ({}{map_note})",
                 branch_name(d)
             );
             let svg = heat_map(
@@ -176,8 +186,9 @@ pub fn sweep_plots(
                         .collect()
                 })
                 .collect();
-            let title =
-                format!("{name}: RMS of {dof}, sweep down minus sweep up (% of the larger)");
+            let title = format!(
+                "{name}: RMS of {dof}, sweep down minus sweep up (% of the larger{map_note})"
+            );
             let svg = heat_map(
                 &axes(title, x_label, PHI2_LABEL),
                 &xs,

@@ -7,7 +7,9 @@ use super::output::{num, outln, print_json, write_output_with};
 use super::shard::{Outcome, ShardArgs, Study};
 use super::{design_or_builtin, input_error};
 use anyhow::Result;
-use gearopt::analysis::sweep::{Decline, Direction, Sweep, SweepPoint, decline, sweep};
+use gearopt::analysis::sweep::{
+    Decline, Direction, MapPoint, Sweep, SweepPoint, UnboundedPoint, decline, sweep_map,
+};
 use gearopt::model::GearTrain;
 use gearopt::model::build::{settings_from, train_from_design};
 use serde::Serialize;
@@ -192,17 +194,33 @@ fn rpm_cell(train: &GearTrain, omega1: f64) -> String {
         .unwrap_or_default()
 }
 
-/// Write the sweep CSV (one row per point) to `w`.
+/// Write the sweep CSV (one row per point) to `w`. A point whose response
+/// grows without bound has the period label `unbounded` and empty cells
+/// for what has no value there.
 fn sweep_csv(
     w: &mut dyn std::io::Write,
     train: &GearTrain,
-    points: &[SweepPoint],
+    points: &[MapPoint],
 ) -> std::io::Result<()> {
     w.write_all(
         b"omega1,speed_rpm,phi2,direction,rms_q1,rms_q2,rms_q3,rms_dq1,rms_dq2,rms_dq3,period,\
           separation1,separation2,backside1,backside2,transient_periods,converged\n",
     )?;
-    for p in points {
+    for m in points {
+        let p = match m {
+            MapPoint::Bounded(p) => p,
+            MapPoint::Unbounded(u) => {
+                writeln!(
+                    w,
+                    "{},{},{},{},,,,,,,unbounded,,,,,,",
+                    u.finding.omega1,
+                    rpm_cell(train, u.finding.omega1),
+                    u.finding.phi2,
+                    direction_name(u.direction)
+                )?;
+                continue;
+            }
+        };
         let r = p.rms.to_array();
         writeln!(
             w,
@@ -314,19 +332,19 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         min_chunk: 8 * threads(),
         json: a.json,
     };
-    let run_part = |r: std::ops::Range<usize>| -> Result<Vec<Vec<SweepPoint>>> {
+    // An item's points: one line per phasing (continuation) or one point;
+    // a response that grows without bound is marked, and ends its line.
+    let run_part = |r: std::ops::Range<usize>| -> Result<Vec<Vec<MapPoint>>> {
         let y0 = &design.initial_state;
         let progress = |n| pb.inc(n);
         if continuation {
-            let pts = sweep(&train, &omegas, &phis[r], mode, &settings, y0, &progress)?;
-            Ok(pts
-                .chunks(omegas.len() * lines)
-                .map(<[SweepPoint]>::to_vec)
-                .collect())
+            Ok(sweep_map(
+                &train, &omegas, &phis[r], mode, &settings, y0, &progress,
+            )?)
         } else {
             let mut out = Vec::with_capacity(r.len());
             for (pr, or) in rectangles(r, omegas.len()) {
-                let pts = sweep(
+                out.extend(sweep_map(
                     &train,
                     &omegas[or],
                     &phis[pr],
@@ -334,13 +352,12 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
                     &settings,
                     y0,
                     &progress,
-                )?;
-                out.extend(pts.into_iter().map(|p| vec![p]));
+                )?);
             }
             Ok(out)
         }
     };
-    let points: Vec<SweepPoint> = match super::shard::run(&a.shard, study, quiet, run_part)? {
+    let all: Vec<MapPoint> = match super::shard::run(&a.shard, study, quiet, run_part)? {
         Outcome::All(items) => items.into_iter().flatten().collect(),
         Outcome::Part => {
             pb.finish_and_clear();
@@ -348,15 +365,38 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         }
     };
     pb.finish_and_clear();
-    write_output_with(&a.out.join("sweep.csv"), |w| {
-        Ok(sweep_csv(w, &train, &points))
-    })?;
-    super::plots::sweep_plots(&a.out, &design.name, &train, &omegas, &phis, &points)?;
+    let points: Vec<SweepPoint> = all
+        .iter()
+        .filter_map(|m| match m {
+            MapPoint::Bounded(p) => Some(p.clone()),
+            MapPoint::Unbounded(_) => None,
+        })
+        .collect();
+    let unbounded: Vec<&UnboundedPoint> = all
+        .iter()
+        .filter_map(|m| match m {
+            MapPoint::Unbounded(u) => Some(u),
+            MapPoint::Bounded(_) => None,
+        })
+        .collect();
+    write_output_with(&a.out.join("sweep.csv"), |w| Ok(sweep_csv(w, &train, &all)))?;
+    super::plots::sweep_plots(
+        &a.out,
+        &design.name,
+        &train,
+        &omegas,
+        &phis,
+        &points,
+        unbounded.len(),
+    )?;
     if a.json {
         #[derive(Serialize)]
         struct Out<'a> {
             design: &'a str,
             points: Vec<PointOut<'a>>,
+            /// The points whose response grows without bound (not in
+            /// `points`; on a continuation line, its last point).
+            unbounded: &'a [&'a UnboundedPoint],
         }
         let points = points
             .iter()
@@ -368,13 +408,19 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         return print_json(&Out {
             design: &design.name,
             points,
+            unbounded: &unbounded,
         });
     }
     let physical = train.physical.is_some();
+    let unbounded_text = if unbounded.is_empty() {
+        String::new()
+    } else {
+        format!(", {} of them with an unbounded response", unbounded.len())
+    };
     outln!(
-        "Sweep of {} ({} points; files in {})",
+        "Sweep of {} ({}{unbounded_text}; files in {})",
         design.name,
-        points.len(),
+        count(all.len(), "point"),
         a.out.display()
     )?;
     let rpm_head = if physical {
@@ -395,11 +441,28 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         "q3'",
         "period"
     )?;
-    for p in &points {
-        let r = p.rms.to_array().map(num);
-        let rpm = speed_rpm(&train, p.omega1)
+    for m in &all {
+        let rpm = speed_rpm(&train, m.omega1())
             .map(|v| format!(" {:>9}", num(v)))
             .unwrap_or_default();
+        let p = match m {
+            MapPoint::Bounded(p) => p,
+            MapPoint::Unbounded(u) => {
+                outln!(
+                    "  {:>9}{rpm} {:>7} {:>11} unbounded: left |state| < {:e} in mesh period {:.0} with {} steps per Tp, in {:.0} with {}",
+                    num(u.finding.omega1),
+                    num(u.finding.phi2),
+                    direction_name(u.direction),
+                    u.finding.limit,
+                    u.finding.diverged_at_tp[0],
+                    u.finding.steps_per_period[0],
+                    u.finding.diverged_at_tp[1],
+                    u.finding.steps_per_period[1]
+                )?;
+                continue;
+            }
+        };
+        let r = p.rms.to_array().map(num);
         outln!(
             "  {:>9}{rpm} {:>7} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>8}",
             num(p.omega1),
@@ -414,10 +477,33 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
             p.period.to_string()
         )?;
     }
+    if let Some(u) = unbounded.first() {
+        let ends = if continuation {
+            " On a continuation line it is the line's last point: there is no state to go on from \
+             (with both directions, that phasing's run-down is not run)."
+        } else {
+            ""
+        };
+        outln!(
+            "  Unbounded response at {} (no steady state: white cells in the maps, period `unbounded` in \
+             sweep.csv, `unbounded` in --json).{ends} First: {}",
+            count(unbounded.len(), "point"),
+            u.finding.evidence()
+        )?;
+    }
     if mode == Sweep::Both {
-        print_hysteresis(&train, &phis, &points)?;
+        print_hysteresis(&train, &phis, &points, &unbounded)?;
     }
     Ok(())
+}
+
+/// `n` and `noun`, plural unless one: `1 point`, `3 points`.
+fn count(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
 }
 
 /// Relative difference (%) of two RMS values, against the larger.
@@ -447,7 +533,12 @@ fn branch_pairs(points: &[SweepPoint], phi2: f64) -> Vec<(f64, f64, f64)> {
 }
 
 /// Speeds where the up and down branches differ (coexisting solutions), per phi2.
-fn print_hysteresis(train: &GearTrain, phis: &[f64], points: &[SweepPoint]) -> Result<()> {
+fn print_hysteresis(
+    train: &GearTrain,
+    phis: &[f64],
+    points: &[SweepPoint],
+    unbounded: &[&UnboundedPoint],
+) -> Result<()> {
     const JUMP_PCT: f64 = 1.0;
     let speed = |w: f64| match speed_rpm(train, w) {
         Some(rpm) => format!("{} ({} rpm)", num(w), num(rpm)),
@@ -457,6 +548,15 @@ fn print_hysteresis(train: &GearTrain, phis: &[f64], points: &[SweepPoint]) -> R
         "  up vs down (RMS q1'), per phi2: largest difference, and the speeds where they differ by > {JUMP_PCT} %"
     )?;
     for &phi in phis {
+        if let Some(u) = unbounded.iter().find(|u| u.finding.phi2 == phi) {
+            outln!(
+                "    phi2 = {:<8} no comparison: the run-{} is unbounded at {}",
+                num(phi),
+                direction_name(u.direction),
+                speed(u.finding.omega1)
+            )?;
+            continue;
+        }
         let pairs = branch_pairs(points, phi);
         let Some(&(w_max, u, d)) = pairs
             .iter()
