@@ -116,7 +116,7 @@ fn diverged_text(tau: f64, step: u64, limit: f64, at: Option<&Origin>) -> String
     // The speed as the user gave it: input rpm with Omega1 beside it
     // (physical designs), else Omega1 as given.
     let w = match o.input_rpm {
-        Some(rpm) => format!("{rpm:.0} rpm (Omega1 = {:.7})", o.omega1),
+        Some(rpm) => rpm_text(rpm, o.omega1),
         None => format!("Omega1 = {}", o.omega1),
     };
     match o.repeat {
@@ -143,6 +143,12 @@ fn diverged_text(tau: f64, step: u64, limit: f64, at: Option<&Origin>) -> String
              the model from the step would need more than the maximum steps per Tp)"
         ),
     }
+}
+
+/// An input speed (rpm) with its `Omega1` beside it:
+/// `11000 rpm (Omega1 = 0.39632)`.
+pub fn rpm_text(rpm: f64, omega1: f64) -> String {
+    format!("{rpm:.0} rpm (Omega1 = {omega1:.5})")
 }
 
 /// Longest echo of a user's value (or of one line of a parser message) in
@@ -229,11 +235,10 @@ impl Error {
         }
     }
 
-    /// This error as [`Error::Unbounded`] when it is a divergence of a
-    /// simulation of `train` that a finer step confirmed; every other error
-    /// unchanged.
-    pub fn in_train(self, train: &crate::model::GearTrain) -> Self {
-        match crate::analysis::unbounded::Unbounded::from_error(train, &self) {
+    /// This error as [`Error::Unbounded`] when it is a divergence that a
+    /// finer step confirmed; every other error unchanged.
+    pub fn as_finding(self) -> Self {
+        match crate::analysis::unbounded::Unbounded::from_error(&self) {
             Some(u) => Error::Unbounded(Box::new(u)),
             None => self,
         }

@@ -24,7 +24,7 @@ fn negative_damping_is_confirmed_with_a_finer_step() {
             .starts_with("the response grows without bound for Omega1 = 1.2, phi2 = 0.2: "),
         "{e}"
     );
-    let u = Unbounded::from_error(&t, &e).expect("a finer step diverges too");
+    let u = Unbounded::from_error(&e).expect("a finer step diverges too");
     assert_eq!((u.omega1, u.phi2), (1.2, 0.2));
     // Twice the steps, and at least 50 per period of the fastest mode.
     let fastest = t.coefficients().modal().max_natural_frequency;
@@ -81,10 +81,10 @@ fn a_divergence_of_the_step_is_not_a_finding() {
         )),
         "{e}"
     );
-    assert_eq!(Unbounded::from_error(&t, &e), None);
+    assert_eq!(Unbounded::from_error(&e), None);
     // Any other error is not one either.
     let other = Error::invalid("phi2", 1.5, "a number in [0, 1)");
-    assert_eq!(Unbounded::from_error(&t, &other), None);
+    assert_eq!(Unbounded::from_error(&other), None);
     // A start state outside the bound: nothing to repeat.
     let far = [1e9, 0.0, 0.0, 0.0, 0.0, 0.0];
     let e = simulate(&t, 0.3, 0.1, &fixed(20, 10, 200), &far, None).unwrap_err();
@@ -92,7 +92,7 @@ fn a_divergence_of_the_step_is_not_a_finding() {
         matches!(&e, Error::Diverged { at: Some(o), .. } if o.repeat == Repeat::NotRun),
         "{e}"
     );
-    assert_eq!(Unbounded::from_error(&t, &e), None);
+    assert_eq!(Unbounded::from_error(&e), None);
 }
 
 #[test]
@@ -170,7 +170,7 @@ fn recommend_drops_the_sets_whose_band_is_unbounded() {
     // minutes).
     let t = paper_train(40, 20, -0.03);
     let e = simulate(&t, 1.2, 0.2, &fixed(400, 10, 50), &[1.0; 6], None).unwrap_err();
-    let u = Unbounded::from_error(&t, &e).unwrap();
+    let u = Unbounded::from_error(&e).unwrap();
     let first = teeth
         .iter()
         .map(|_| SetAnalysis::Unbounded(Box::new(u.clone())))
@@ -284,11 +284,11 @@ fn a_map_marks_an_unbounded_point_and_ends_only_its_line() {
     let e = sweep(&t, &omegas, &phis, Sweep::Both, &s, &y0, &|_| {}).unwrap_err();
     assert!(
         e.to_string().starts_with(
-            "the response grows without bound for 11000 rpm (Omega1 = 0.3963208), phi2 = 0.1: "
+            "the response grows without bound for 11000 rpm (Omega1 = 0.39632), phi2 = 0.1: "
         ),
         "{e}"
     );
-    assert_eq!(Unbounded::from_error(&t, &e).as_ref(), Some(&u.finding));
+    assert_eq!(Unbounded::from_error(&e).as_ref(), Some(&u.finding));
 }
 
 #[test]

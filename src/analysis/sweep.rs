@@ -174,14 +174,6 @@ impl MapPoint {
             MapPoint::Unbounded(u) => u.finding.phi2,
         }
     }
-
-    /// How the point was started.
-    pub fn direction(&self) -> Direction {
-        match self {
-            MapPoint::Bounded(p) => p.direction,
-            MapPoint::Unbounded(u) => u.direction,
-        }
-    }
 }
 
 /// What a sweep does at a point whose response grows without bound.
@@ -214,8 +206,8 @@ impl LineOut {
 
 /// Whether `e` ends only its own line under `on` (a confirmed unbounded
 /// response that a map marks), rather than the sweep.
-fn ends_only_its_line(train: &GearTrain, on: OnUnbounded, e: &Error) -> bool {
-    on == OnUnbounded::Mark && Unbounded::from_error(train, e).is_some()
+fn ends_only_its_line(on: OnUnbounded, e: &Error) -> bool {
+    on == OnUnbounded::Mark && Unbounded::from_error(e).is_some()
 }
 
 /// One continuation line (or the independent points of one `phi2`), with
@@ -351,7 +343,7 @@ pub fn sweep_map(
         true,
         OnUnbounded::Mark,
     )?;
-    map_points_of(train, lines)
+    map_points_of(lines)
 }
 
 /// [`sweep_map`] with one scalar simulation per point (the reference of
@@ -376,7 +368,7 @@ pub fn sweep_map_scalar(
         false,
         OnUnbounded::Mark,
     )?;
-    map_points_of(train, lines)
+    map_points_of(lines)
 }
 
 /// The points of the lines in order; the first error in that order fails.
@@ -393,12 +385,12 @@ fn points_of(lines: Vec<LineOut>) -> Result<Vec<SweepPoint>> {
 
 /// The points of each line in order, a line's confirmed unbounded end
 /// marked after its points; the first other error in that order fails.
-fn map_points_of(train: &GearTrain, lines: Vec<LineOut>) -> Result<Vec<Vec<MapPoint>>> {
+fn map_points_of(lines: Vec<LineOut>) -> Result<Vec<Vec<MapPoint>>> {
     let mut out = Vec::with_capacity(lines.len());
     for l in lines {
         let mut v: Vec<MapPoint> = l.points.into_iter().map(MapPoint::Bounded).collect();
         if let Some((direction, e)) = l.end {
-            match Unbounded::from_error(train, &e) {
+            match Unbounded::from_error(&e) {
                 Some(finding) => v.push(MapPoint::Unbounded(UnboundedPoint { direction, finding })),
                 None => return Err(e),
             }
@@ -471,7 +463,7 @@ fn sweep_with(
             for &d in mode.directions() {
                 start = line(train, omegas, p, d, settings, &start, progress, &mut out);
                 if let Some((_, e)) = &out.end {
-                    if !ends_only_its_line(train, on, e) {
+                    if !ends_only_its_line(on, e) {
                         first_failed.fetch_min(i, std::sync::atomic::Ordering::Relaxed);
                     }
                     break;
@@ -588,7 +580,7 @@ fn continuation_lanes(
                                 lines[k].points.push(SweepPoint::new(&r, d));
                             }
                             Err(e) => {
-                                if !ends_only_its_line(train, on, &e) {
+                                if !ends_only_its_line(on, &e) {
                                     first_failed
                                         .fetch_min(first + k, std::sync::atomic::Ordering::Relaxed);
                                 }

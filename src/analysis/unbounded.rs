@@ -10,7 +10,6 @@
 //! and no phasing can be advised from it.
 
 use crate::error::{Error, Repeat};
-use crate::model::GearTrain;
 use serde::{Deserialize, Serialize};
 
 /// A divergence confirmed with a finer step.
@@ -39,10 +38,10 @@ pub struct Unbounded {
 }
 
 impl Unbounded {
-    /// The finding in `e` when it is a divergence of a simulation of
-    /// `train` that its repetition with a finer step confirmed; `None`
-    /// for every other error (which stands as a failure of the run).
-    pub fn from_error(train: &GearTrain, e: &Error) -> Option<Unbounded> {
+    /// The finding in `e` when it is a divergence of a simulation that its
+    /// repetition with a finer step confirmed; `None` for every other
+    /// error (which stands as a failure of the run).
+    pub fn from_error(e: &Error) -> Option<Unbounded> {
         let Error::Diverged {
             tau,
             limit,
@@ -62,10 +61,7 @@ impl Unbounded {
         let period = std::f64::consts::TAU / origin.omega1;
         Some(Unbounded {
             omega1: origin.omega1,
-            input_rpm: train
-                .physical
-                .as_ref()
-                .map(|p| p.rpm_from_omega1(origin.omega1)),
+            input_rpm: origin.input_rpm,
             phi2: origin.phi2,
             steps_per_period,
             diverged_at_tau: [*tau, tau_finer],
@@ -79,7 +75,7 @@ impl Unbounded {
     /// it (physical designs), else `Omega1`.
     pub fn speed_text(&self) -> String {
         match self.input_rpm {
-            Some(rpm) => format!("{rpm:.0} rpm (Omega1 = {:.5})", self.omega1),
+            Some(rpm) => crate::error::rpm_text(rpm, self.omega1),
             None => format!("Omega1 = {:.5}", self.omega1),
         }
     }

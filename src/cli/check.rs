@@ -64,7 +64,7 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     let r = match r {
         Ok(r) => r,
         // A divergence that a finer step repeats is the design's finding.
-        Err(e) => match gearopt::analysis::unbounded::Unbounded::from_error(&train, &e) {
+        Err(e) => match gearopt::analysis::unbounded::Unbounded::from_error(&e) {
             Some(u) => return print_unbounded(&design, &train, &u, a.json),
             None => return Err(e.into()),
         },

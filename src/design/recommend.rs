@@ -538,7 +538,7 @@ fn close_loop(
         .len();
     let mut phi2 = 0.0;
     let band = |design: &Design, train: &GearTrain, speeds: usize, phi2: f64| {
-        band_loads(design, train, settings, speeds, phi2, progress).map_err(|e| e.in_train(train))
+        band_loads(design, train, settings, speeds, phi2, progress).map_err(|e| e.as_finding())
     };
     let mut loads = band(&design, &train, speeds, phi2)?;
     let mut check: Option<CheckReport> = None;
@@ -860,7 +860,7 @@ impl<'a> Prepared<'a> {
             } else {
                 screen(design, train, settings, progress)
             }
-            .map_err(|e| e.in_train(train))
+            .map_err(|e| e.as_finding())
         };
         let (sizes, mass_kg, check, sizing_loop) = if base.rating.is_some() {
             let l = close_loop(
