@@ -18,7 +18,7 @@
 //! the window's observation (the moments of 10 quantities) costs a step.
 //!
 //! Group `contact` (issue 26): the same contract on physical designs at
-//! 9,000 rpm, the smooth law (designs/ev-reducer.toml, its synthetic
+//! 9,000 rpm, the smooth law (designs/spur-reducer.toml, its synthetic
 //! transmission error) against the slice contact law's piece kernels (the
 //! same reducer without it: unmodified spur, 2 + 1 pieces; the helical,
 //! tip-relieved fixture `tests/fixtures/helical-relief.toml`), scalar and 8
@@ -209,8 +209,8 @@ fn bench_contact(c: &mut Criterion) {
             .join("\n")
     };
     let trains = [
-        ("smooth", load("designs/ev-reducer.toml", &keep)),
-        ("spur-pieces", load("designs/ev-reducer.toml", &no_te)),
+        ("smooth", load("designs/spur-reducer.toml", &keep)),
+        ("spur-pieces", load("designs/spur-reducer.toml", &no_te)),
         (
             "helical-pieces",
             load("tests/fixtures/helical-relief.toml", &keep),

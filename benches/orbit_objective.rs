@@ -2,7 +2,7 @@
 //! as periodic orbits (issue 11, item 5; `gearopt::design::steady`): 17
 //! speeds over the band, run-up and run-down, 4 phasings, single thread.
 //! Cases: the paper's Table 2 train with a tenth of its shaft damping
-//! (lightly damped, every point an orbit) and designs/ev-reducer.toml as
+//! (lightly damped, every point an orbit) and designs/spur-reducer.toml as
 //! shipped (where `auto` keeps the integration).
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -26,7 +26,7 @@ fn bench(c: &mut Criterion) {
             "designs/paper-table2.toml",
             &["shaft.damping_ratio=0.001"][..],
         ),
-        ("ev_reducer", "designs/ev-reducer.toml", &[][..]),
+        ("spur_reducer", "designs/spur-reducer.toml", &[][..]),
     ] {
         let sets: Vec<DesignOverride> = sets
             .iter()

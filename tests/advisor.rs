@@ -119,6 +119,8 @@ fn recommend_in(dir: &Path, threads: &str) -> (Vec<u8>, Vec<(String, Vec<u8>)>) 
             "recommend",
             "--ratio",
             "2.57",
+            "--design",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/designs/spur-reducer.toml"),
             "--pool",
             "1",
             "--references",
@@ -222,7 +224,7 @@ fn recommend_output_and_determinism_across_thread_counts() {
 
 #[test]
 fn report_is_byte_identical_across_runs_and_threads() {
-    let design = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/ev-reducer.toml");
+    let design = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/spur-reducer.toml");
     let run = |threads: &str| {
         let dir = tempfile::tempdir().unwrap();
         let out = gearopt()
@@ -261,7 +263,7 @@ fn report_is_byte_identical_across_runs_and_threads() {
 fn infeasible_limits_give_the_reason() {
     let dir = tempfile::tempdir().unwrap();
     let base = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/ev-reducer.toml"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/spur-reducer.toml"),
     )
     .unwrap();
     // The rating's contact limit (the sizing's, with a [rating] section).

@@ -197,7 +197,7 @@ fn the_automatic_step_count_respects_its_maximum() {
             "gears.face_width_mm",
         ],
     );
-    let ev = design("ev-reducer.toml");
+    let ev = design("spur-reducer.toml");
     refused(
         &[
             "check",

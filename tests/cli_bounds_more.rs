@@ -130,6 +130,8 @@ fn recommend_progress_shows_stages_and_counts_without_a_guessed_total() {
         "recommend",
         "--ratio",
         "2.57",
+        "--design",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/designs/spur-reducer.toml"),
         "--teeth",
         "17:40",
         "--pool",

@@ -9,11 +9,11 @@ fn gearopt() -> Command {
 }
 
 fn ev_text() -> String {
-    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/ev-reducer.toml"))
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/spur-reducer.toml"))
         .unwrap()
 }
 
-/// The EV reducer at one speed (1500 rpm) in a temporary folder: checks in
+/// The spur reducer at one speed (1500 rpm) in a temporary folder: checks in
 /// a fraction of a second.
 fn fixed_speed_design() -> (tempfile::TempDir, std::path::PathBuf) {
     let dir = tempfile::tempdir().unwrap();
@@ -157,7 +157,7 @@ fn design_names_are_escaped_in_reports() {
                 "input_speed_rpm = [1500.0, 1500.0]",
             )
             .replace(
-                "name = \"EV reducer, 2 stages, 120 N m, 2000-16000 rpm\"",
+                "name = \"Spur reducer, 2 stages, 120 N m, 2000-16000 rpm\"",
                 "name = \"EV\\n# <img src=x onerror=alert(1)>\"",
             ),
     )
@@ -232,7 +232,7 @@ fn unit_slips_warn_and_strict_refuses() {
         .args([
             "stiffness",
             Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("designs/ev-reducer.toml")
+                .join("designs/spur-reducer.toml")
                 .to_str()
                 .unwrap(),
         ])
@@ -346,7 +346,7 @@ fn errors_name_the_field_the_user_wrote() {
 fn huge_values_are_not_echoed() {
     let dir = tempfile::tempdir().unwrap();
     let design = dir.path().join("huge.toml");
-    // `check` on the EV reducer with `teeth` replaced by `items`: (exit, stderr).
+    // `check` on the spur reducer with `teeth` replaced by `items`: (exit, stderr).
     let check_with_teeth = |items: &str| {
         let text = ev_text().replace("teeth = [25, 40, 20, 32]", &format!("teeth = [{items}]"));
         std::fs::write(&design, &text).unwrap();

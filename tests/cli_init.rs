@@ -63,16 +63,13 @@ fn init_to_stdout_and_bad_kind() {
     let out = gearopt().args(["init", "-"]).output().unwrap();
     assert_eq!(out.status.code(), Some(0));
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.starts_with("# gearopt design file, written by `gearopt init --kind ev-reducer`"));
+    assert!(text.starts_with("# gearopt design file, written by `gearopt init --kind e-axle`"));
     // The default template is the built-in base design of recommend.
     let d = gearopt::input::parse_design(&text, std::path::Path::new("-")).unwrap();
     assert_eq!(
         d,
-        gearopt::input::parse_design(
-            gearopt::input::BUILTIN_EV_REDUCER,
-            std::path::Path::new("-")
-        )
-        .unwrap()
+        gearopt::input::parse_design(gearopt::input::BUILTIN_E_AXLE, std::path::Path::new("-"))
+            .unwrap()
     );
     let out = gearopt()
         .args(["init", "--kind", "truck", "-"])
@@ -81,7 +78,7 @@ fn init_to_stdout_and_bad_kind() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("e-axle, ev-reducer, industrial, paper"),
+        err.contains("e-axle, spur-reducer, industrial, paper"),
         "{err}"
     );
 }

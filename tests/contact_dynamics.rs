@@ -18,16 +18,16 @@ fn design(rel: &str) -> Design {
     load_design(&Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)).unwrap()
 }
 
-/// The EV reducer with `edit` applied to its text.
+/// The spur reducer with `edit` applied to its text.
 fn ev(edit: impl Fn(String) -> String) -> Design {
     let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/ev-reducer.toml"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/spur-reducer.toml"),
     )
     .unwrap();
     parse_design(&edit(text), Path::new("ev.toml")).unwrap()
 }
 
-/// The EV reducer without its synthetic transmission error and grade: the
+/// The spur reducer without its synthetic transmission error and grade: the
 /// contact law of unmodified spur gears.
 fn ev_contact() -> Design {
     ev(|t| {
@@ -180,7 +180,7 @@ fn the_phasing_periodicity_holds_with_the_contact_law() {
 
 /// Spur, unmodified, one slice: the contact law is `k(psi) f(u)` of the
 /// potential-energy curve, exactly the smooth model's stiffness without
-/// its Fourier truncation. Over the EV reducer's band the RMS of the
+/// its Fourier truncation. Over the spur reducer's band the RMS of the
 /// velocities agree with the smooth model (static TE 0) to within the
 /// truncation's own effect: the Fourier result moves towards the contact
 /// law's when its harmonics are doubled, and both agree to 0.5 %.

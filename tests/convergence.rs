@@ -1,5 +1,5 @@
 //! Advice that survives refinement (docs/advice.md): the converged band
-//! objective of the EV reducer against a denser grid with doubled stiffness
+//! objective of the spur reducer against a denser grid with doubled stiffness
 //! resolution and a fine phasing grid; stiffness resolution at every speed
 //! of the shipped designs' bands; the verdict against the mounting
 //! tolerance; run-up and run-down branches.
@@ -24,8 +24,8 @@ fn design(name: &str) -> Design {
 }
 
 #[test]
-fn ev_reducer_advice_survives_refinement() {
-    let d = design("ev-reducer.toml");
+fn spur_reducer_advice_survives_refinement() {
+    let d = design("spur-reducer.toml");
     let train = train_from_design(&d).unwrap();
     let settings = settings_from(&d.numerics);
     let r = check_design(&d, &train, &settings, &|_| {}).unwrap();
@@ -128,7 +128,7 @@ fn figures(train: &GearTrain, rpm: f64, settings: &SimSettings) -> Vec<f64> {
 
 #[test]
 fn doubling_the_stiffness_resolution_changes_little_at_every_band_speed() {
-    for name in ["ev-reducer.toml", "paper-table2.toml"] {
+    for name in ["spur-reducer.toml", "paper-table2.toml"] {
         let d = design(name);
         let train = train_from_design(&d).unwrap();
         let h = train.shapes[0].harmonics();
@@ -189,10 +189,10 @@ fn low_speed_harmonics_reach_the_natural_frequencies() {
 
 #[test]
 fn verdict_is_false_when_the_tolerance_costs_more_than_the_gain() {
-    // The EV reducer with a mounting tolerance of 6 deg against a
+    // The spur reducer with a mounting tolerance of 6 deg against a
     // mounting-angle period of 9 deg: within it the mounting can land on the
     // worst phasing, so the tolerance costs the whole gain.
-    let mut d = design("ev-reducer.toml");
+    let mut d = design("spur-reducer.toml");
     d.advisor.mounting_tolerance_deg = 6.0;
     d.advisor.speeds = Some(33);
     let train = train_from_design(&d).unwrap();

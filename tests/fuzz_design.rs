@@ -7,7 +7,7 @@
 //! fixed seed `GEAROPT_FUZZ_SEED` (default 9); a longer run:
 //! `GEAROPT_FUZZ_CASES=20000 GEAROPT_FUZZ_SEED=1 cargo test --release --test fuzz_design`.
 
-use gearopt::input::{BUILTIN_EV_REDUCER, BUILTIN_PAPER_DESIGN, parse_design};
+use gearopt::input::{BUILTIN_PAPER_DESIGN, BUILTIN_SPUR_REDUCER, parse_design};
 use proptest::prelude::*;
 use std::path::Path;
 
@@ -174,7 +174,7 @@ fn holds(text: &str) -> Result<(), TestCaseError> {
 
 fn base() -> impl Strategy<Value = &'static str> {
     prop_oneof![
-        Just(BUILTIN_EV_REDUCER),
+        Just(BUILTIN_SPUR_REDUCER),
         Just(BUILTIN_PAPER_DESIGN),
         Just(TABLE2)
     ]

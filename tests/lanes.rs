@@ -158,13 +158,13 @@ fn lanes_match_on_chaotic_long_period_and_offset_runs() {
 
 #[test]
 fn lanes_match_a_physical_design_with_force_curves() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/ev-reducer.toml");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/spur-reducer.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     let design = parse_design(&text, &path).unwrap();
     let train = train_from_design(&design).unwrap();
     assert!(
         train.curves.is_some(),
-        "the EV reducer uses automatic harmonics"
+        "the spur reducer uses automatic harmonics"
     );
     let s = SimSettings {
         transient: Transient::Fixed(10),

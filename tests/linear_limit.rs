@@ -1,4 +1,4 @@
-//! Linear limit (MODEL.md section 6): constant stiffness and a load large
+//! Linear limit (docs/model.md section 16): constant stiffness and a load large
 //! enough that no tooth separates, so f(q) = q - b and the steady RMS must
 //! equal the closed-form harmonic response of the linear 3-DOF system.
 

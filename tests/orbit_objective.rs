@@ -101,10 +101,10 @@ fn orbit_objective_agrees_with_the_integration_on_a_lightly_damped_design() {
 
 #[test]
 fn a_quasi_periodic_point_falls_back_to_the_integration() {
-    // EV reducer between its two Neimark-Sacker points near 8200 rpm
+    // The spur reducer between its two Neimark-Sacker points near 8200 rpm
     // (tests/orbits.rs): the 1T orbit exists but is unstable, the response
     // is quasi-periodic.
-    let (d, t) = design("designs/ev-reducer.toml", &[]);
+    let (d, t) = design("designs/spur-reducer.toml", &[]);
     let w = t.physical.as_ref().unwrap().omega1_from_rpm(8200.0);
     let o = objective(&d, &t, 2);
     let s = o.settings;
@@ -176,7 +176,7 @@ fn orbit_objective_does_not_depend_on_the_thread_count() {
 #[test]
 fn auto_shoots_only_for_lightly_damped_designs() {
     for (path, sets, want) in [
-        ("designs/ev-reducer.toml", &[][..], false),
+        ("designs/spur-reducer.toml", &[][..], false),
         ("designs/paper-table2.toml", &[], false),
         ("designs/paper-40-20.toml", &[], false),
         ("designs/paper-table3-40-20.toml", &[], false),
@@ -190,7 +190,7 @@ fn auto_shoots_only_for_lightly_damped_designs() {
             true,
         ),
         (
-            "designs/ev-reducer.toml",
+            "designs/spur-reducer.toml",
             &[
                 "shaft.damping_ratio=0.001",
                 "mesh.damping_ratio=[0.03,0.03]",

@@ -985,12 +985,12 @@ fn multiple_shooting_continuation_finds_the_same_branch() {
 
 #[test]
 fn neimark_sacker_interval_is_where_brute_force_turns_aperiodic() {
-    // EV reducer near its stage-1 primary resonance: the periodic orbit
+    // The spur reducer near its stage-1 primary resonance: the periodic orbit
     // loses stability through a complex pair between two Neimark-Sacker
     // points; a simulation there does not settle on a periodic orbit.
     let dir = tempfile::tempdir().unwrap();
     let o = gearopt_orbits(&[
-        concat!(env!("CARGO_MANIFEST_DIR"), "/designs/ev-reducer.toml"),
+        concat!(env!("CARGO_MANIFEST_DIR"), "/designs/spur-reducer.toml"),
         "--speed-rpm",
         "7800:8600",
         "--no-sweep",
@@ -1016,7 +1016,7 @@ fn neimark_sacker_interval_is_where_brute_force_turns_aperiodic() {
             .current_dir(cwd.path())
             .args([
                 "simulate",
-                concat!(env!("CARGO_MANIFEST_DIR"), "/designs/ev-reducer.toml"),
+                concat!(env!("CARGO_MANIFEST_DIR"), "/designs/spur-reducer.toml"),
                 "--speed-rpm",
                 &rpm.to_string(),
                 "--phi2",

@@ -1,4 +1,4 @@
-//! The gcd rule as an invariant of the dynamics (MODEL.md section 6).
+//! The gcd rule as an invariant of the dynamics (docs/model.md section 8).
 
 mod common;
 

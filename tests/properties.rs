@@ -16,7 +16,7 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 64, rng_seed: RngSeed::Fixed(0x6ea7_0b70), failure_persistence: None, ..ProptestConfig::default() })]
 
     /// A run at phi2 + Phi_2 is the image of a run at phi2 started k Tp late,
-    /// with -k z3 = gcd(z2, z3) (mod z2), for any teeth (MODEL.md section 6).
+    /// with -k z3 = gcd(z2, z3) (mod z2), for any teeth (docs/model.md section 8).
     /// The two runs see stiffness tables that differ by rounding only; the
     /// check is on well-damped, non-chaotic points, where rounding does not
     /// grow (at chaotic points it grows with the Lyapunov exponent, over up

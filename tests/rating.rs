@@ -11,10 +11,10 @@ use std::path::Path;
 
 fn ev(edit: impl Fn(String) -> String) -> Design {
     let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/ev-reducer.toml"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/spur-reducer.toml"),
     )
     .unwrap();
-    parse_design(&edit(text), Path::new("ev-reducer.toml")).unwrap()
+    parse_design(&edit(text), Path::new("spur-reducer.toml")).unwrap()
 }
 
 #[test]

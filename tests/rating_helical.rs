@@ -232,10 +232,10 @@ fn helical_stage_json_keys() {
     assert_eq!(back, r);
 }
 
-/// The EV reducer with helical stages (20 / 18 deg).
+/// The spur reducer with helical stages (20 / 18 deg).
 fn helical_ev() -> Design {
     let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/ev-reducer.toml"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/spur-reducer.toml"),
     )
     .unwrap();
     let text = text.replacen(
@@ -300,10 +300,10 @@ fn helical_designs_are_rated() {
     // A spur design rates the same through every entry point.
     let spur = {
         let text = std::fs::read_to_string(
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/ev-reducer.toml"),
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/spur-reducer.toml"),
         )
         .unwrap();
-        parse_design(&text, Path::new("ev-reducer.toml")).unwrap()
+        parse_design(&text, Path::new("spur-reducer.toml")).unwrap()
     };
     let by_loads = rate_design(&spur, &loads([1.2, 1.3])).unwrap().unwrap();
     let DesignForm::Physical(sp) = &spur.form else {

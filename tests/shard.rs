@@ -169,8 +169,10 @@ fn decline_and_bifurcation_merge_to_the_unsharded_outputs() {
     );
 }
 
-/// A recommend on the EV reducer with a coarse objective: seconds, not minutes.
-const CHEAP: [&str; 6] = [
+/// A recommend on the spur reducer with a coarse objective: seconds, not minutes.
+const CHEAP: [&str; 8] = [
+    "--design",
+    concat!(env!("CARGO_MANIFEST_DIR"), "/designs/spur-reducer.toml"),
     "--set",
     "advisor.speeds=5",
     "--set",
@@ -524,10 +526,10 @@ fn parts_do_not_depend_on_the_thread_count() {
 
 #[test]
 fn a_map_with_an_unbounded_line_merges_to_the_unsharded_outputs() {
-    // The EV reducer with 0.1 % mesh damping: the run-up of phi2 = 0.1
+    // The spur reducer with 0.1 % mesh damping: the run-up of phi2 = 0.1
     // grows without bound at 11000 rpm (tests/unbounded.rs); the shards
     // carry the finding, and the merge writes what one run writes.
-    let design = concat!(env!("CARGO_MANIFEST_DIR"), "/designs/ev-reducer.toml");
+    let design = concat!(env!("CARGO_MANIFEST_DIR"), "/designs/spur-reducer.toml");
     let args = [
         "sweep",
         design,

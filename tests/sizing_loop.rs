@@ -11,13 +11,13 @@ use std::path::Path;
 
 fn ev() -> Design {
     let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/ev-reducer.toml"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/spur-reducer.toml"),
     )
     .unwrap();
-    parse_design(&text, Path::new("ev-reducer.toml")).unwrap()
+    parse_design(&text, Path::new("spur-reducer.toml")).unwrap()
 }
 
-/// The EV reducer's limits with room for any K_v up to about 4.
+/// The spur reducer's limits with room for any K_v up to about 4.
 fn wide_limits(
     base: &Design,
     p: &gearopt::input::PhysicalSpec,
@@ -33,7 +33,7 @@ fn wide_limits(
     )
 }
 
-/// Size the EV reducer's teeth for given model K_v, build the design with
+/// Size the spur reducer's teeth for given model K_v, build the design with
 /// the result and rate it with loads carrying the same K_v: the rating of
 /// the built design sees exactly the stresses the sizing saw, so it passes.
 #[test]
@@ -145,6 +145,8 @@ fn recommend_json(extra: &[&str]) -> serde_json::Value {
         "recommend",
         "--ratio",
         "2.57",
+        "--design",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/designs/spur-reducer.toml"),
         "--pool",
         "1",
         "--references",
@@ -164,12 +166,12 @@ fn recommend_json(extra: &[&str]) -> serde_json::Value {
     serde_json::from_slice(&o.stdout).unwrap()
 }
 
-/// The built-in EV reducer: the loop starts from ISO's K_v, the dynamics
+/// The spur reducer: the loop starts from ISO's K_v, the dynamics
 /// give more, and the loop ends on a geometry that passes its
 /// rating with the K_v of its own full check; K_v and mass never decrease
 /// along the loop.
 #[test]
-fn loop_converges_on_the_ev_reducer_and_the_set_passes_with_its_own_kv() {
+fn loop_converges_on_the_spur_reducer_and_the_set_passes_with_its_own_kv() {
     let v = recommend_json(&[]);
     let c = &v["candidates"][0];
     let l = &c["sizing_loop"];

@@ -30,7 +30,7 @@ fn edited(rel: &str, from: &str, to: &str) -> Design {
     parse_design(&text.replacen(from, to, 1), Path::new("edited.toml")).unwrap()
 }
 
-const EV: &str = "designs/ev-reducer.toml";
+const EV: &str = "designs/spur-reducer.toml";
 const MOTOR: &str = "tests/fixtures/torque-curve.toml";
 const MOTOR_LOAD: &str = "peak_torque_nm = 120.0\nbase_speed_rpm = 8000.0\n";
 
@@ -342,7 +342,7 @@ fn static_error(train: &GearTrain, table: &PieceLaw, exact_at: &PieceLaw, w_s: [
 
 #[test]
 fn exact_spur_tables_serve_every_torque() {
-    // The EV reducer without its synthetic TE: the contact law of
+    // The spur reducer without its synthetic TE: the contact law of
     // unmodified spur gears, at most two segments per phase.
     let d = edited(
         MOTOR,
@@ -499,4 +499,77 @@ fn inexact_tables_are_refitted_at_each_torque() {
         bound > PIECE_TOL && reused <= bound * (1.0 + 1e-9),
         "{bound} {reused}"
     );
+}
+
+#[test]
+fn trains_of_one_design_share_their_laws_and_the_precheck_keeps_the_choice() {
+    use gearopt::model::build::design_laws;
+    use gearopt::model::contact::{law_grid, shared_piece_law, stage_pieces};
+    use gearopt::model::pieces::LawKind;
+    let d = design("tests/fixtures/torque-curve-helical.toml");
+    let (a, b) = (
+        train_from_design(&d).unwrap(),
+        train_from_design(&d).unwrap(),
+    );
+    // Built twice, fitted once: the same table.
+    assert!(std::sync::Arc::ptr_eq(
+        a.law.as_ref().unwrap(),
+        b.law.as_ref().unwrap()
+    ));
+    // Two torques on one rung of the ladder, reached from two trains: one
+    // refit (the rung's forces do not depend on the torque it is reached from).
+    let w = omegas(&a, &[15500.0, 15400.0]);
+    let (ra, rb) = (a.at_omega1(w[0]).unwrap(), b.at_omega1(w[1]).unwrap());
+    let td = a.torque.as_ref().unwrap().design_torque_nm;
+    let rung = |t: f64| {
+        let k = ((td / t).ln() / REFIT_RATIO.ln() - 1e-9).ceil().max(0.0);
+        (td / REFIT_RATIO.powf(k)).min(t)
+    };
+    let (ta, tb) = (
+        a.input_torque_nm_at(w[0]).unwrap(),
+        b.input_torque_nm_at(w[1]).unwrap(),
+    );
+    assert_ne!(ta, tb);
+    assert!(
+        rung(ta) == rung(tb) && rung(ta) < ta.min(tb),
+        "{ta} and {tb} N m on one rung below both"
+    );
+    assert!(std::sync::Arc::ptr_eq(
+        ra.law.as_ref().unwrap(),
+        rb.law.as_ref().unwrap()
+    ));
+    // The shared law is the law `piece_law` fits, bit for bit, and its
+    // kernel is the one the whole grid's 2 + 1 fit chooses (the pre-check
+    // on every 64th phase only shortens the way there).
+    let DesignForm::Physical(p) = &d.form else {
+        panic!("physical fixture")
+    };
+    let stages = physical_stages(d.teeth, p).unwrap();
+    let laws = design_laws(d.teeth, p, &stages).unwrap();
+    let sc = a.physical.as_ref().unwrap();
+    let k_m = [stages[0].curve.mean_n_per_m, stages[1].curve.mean_n_per_m];
+    for t in [td, td / 2.0, td / 5.0] {
+        let w_s = forces(&a, t);
+        let fresh = piece_law(d.teeth, &laws, k_m, sc.b_n_m, w_s).unwrap();
+        let shared = shared_piece_law(d.teeth, &laws, k_m, sc.b_n_m, w_s).unwrap();
+        assert_eq!(&fresh, &*shared);
+        let narrow_within = (0..2).all(|s| {
+            let n = stage_pieces(
+                &laws[s],
+                law_grid(d.teeth, s),
+                [2, 1],
+                w_s[s],
+                k_m[s],
+                sc.b_n_m,
+            )
+            .unwrap();
+            n.max_error * k_m[s] * sc.b_n_m <= PIECE_TOL * w_s[s].abs()
+        });
+        let want = if narrow_within {
+            LawKind::Pieces21
+        } else {
+            LawKind::Pieces42
+        };
+        assert_eq!(fresh.kind(), want, "torque {t} N m");
+    }
 }

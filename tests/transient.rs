@@ -1,4 +1,4 @@
-//! The automatic transient (MODEL.md section 5) reaches steady state where
+//! The automatic transient (docs/model.md sections 10 and 15) reaches steady state where
 //! the paper's fixed 150 Tp does not.
 
 mod common;

@@ -149,8 +149,8 @@ fn recommend_drops_the_sets_whose_band_is_unbounded() {
     use gearopt::design::recommend::{Prepared, RecommendSettings, SetAnalysis};
     use gearopt::report::recommendation::{ReportMeta, recommendation_report};
     let base = gearopt::input::parse_design(
-        gearopt::input::BUILTIN_EV_REDUCER,
-        std::path::Path::new("<built-in EV reducer>"),
+        gearopt::input::BUILTIN_SPUR_REDUCER,
+        std::path::Path::new("designs/spur-reducer.toml"),
     )
     .unwrap();
     let s = RecommendSettings {
@@ -205,7 +205,7 @@ fn recommend_drops_the_sets_whose_band_is_unbounded() {
     assert!(!md.contains("NaN"));
 }
 
-/// The EV reducer with 0.1 % mesh damping and teeth 23/33/18/32: on its
+/// The spur reducer with 0.1 % mesh damping and teeth 23/33/18/32: on its
 /// run-up from 9000 rpm in steps of 250 rpm the response at phi2 = 0.1
 /// grows without bound at 11000 rpm (found with `gearopt sweep`), that at
 /// phi2 = 0 and 0.05 stays bounded.
@@ -217,7 +217,7 @@ fn weakly_damped() -> (gearopt::input::Design, gearopt::model::GearTrain) {
         .iter()
         .map(|s| DesignOverride::parse(s).unwrap())
         .collect();
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/ev-reducer.toml");
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/spur-reducer.toml");
     let d = load_design_with(&p, &sets).unwrap();
     let t = gearopt::model::build::train_from_design(&d).unwrap();
     (d, t)
@@ -321,7 +321,7 @@ fn independent_points_are_marked_one_by_one() {
 fn sweep_maps_the_unbounded_points_in_every_output() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("map");
-    let design = concat!(env!("CARGO_MANIFEST_DIR"), "/designs/ev-reducer.toml");
+    let design = concat!(env!("CARGO_MANIFEST_DIR"), "/designs/spur-reducer.toml");
     let mut args = vec!["sweep", design];
     for s in WEAK {
         args.extend(["--set", s]);

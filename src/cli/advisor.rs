@@ -12,7 +12,7 @@ use gearopt::design::enumerate::{
     estimate_sets,
 };
 use gearopt::design::recommend::{Prepared, RecommendSettings};
-use gearopt::input::{BUILTIN_EV_REDUCER, parse_design_with};
+use gearopt::input::{BUILTIN_E_AXLE, parse_design_with};
 use gearopt::report::recommendation::{ReportMeta, recommendation_report};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -275,7 +275,7 @@ pub fn run_enumerate(a: EnumerateArgs) -> Result<()> {
 #[derive(Debug, clap::Args)]
 pub struct PoolArgs {
     /// Base design (physical TOML) supplying material, torque, speed band,
-    /// limits, mesh and shaft data; the built-in EV reducer when omitted.
+    /// limits, mesh and shaft data; the built-in e-axle (designs/e-axle.toml) when omitted.
     #[arg(long)]
     pub design: Option<PathBuf>,
     /// Accept a base design with implausible values (likely unit slips),
@@ -351,7 +351,7 @@ struct Out<'a> {
 }
 
 /// The base design of `recommend` and `study`: the file (with the `--set`
-/// overrides) or the built-in EV reducer, checked for plausibility
+/// overrides) or the built-in e-axle, checked for plausibility
 /// strictly unless `allow_implausible`.
 pub(crate) fn load_base(
     design: Option<&Path>,
@@ -361,17 +361,13 @@ pub(crate) fn load_base(
     let base = match design {
         Some(p) => super::load_design_text_with(p, &set.set)?
             .with_context(|| format!("design file {}", p.display()))?,
-        None => parse_design_with(
-            BUILTIN_EV_REDUCER,
-            Path::new("<built-in EV reducer>"),
-            &set.set,
-        )?,
+        None => parse_design_with(BUILTIN_E_AXLE, Path::new("<built-in e-axle>"), &set.set)?,
     };
     super::plausible(
         &base,
         &match design {
             Some(p) => format!("base design {}", p.display()),
-            None => "built-in EV reducer".to_string(),
+            None => "built-in e-axle".to_string(),
         },
         !allow_implausible,
     )?;

@@ -407,8 +407,16 @@ pub fn print_check(r: &CheckReport) -> Result<()> {
     }
     if o.unconverged_points > 0 {
         outln!(
-            "  warning: {} points of the optimum's sweeps did not reach their transient tolerance",
-            o.unconverged_points
+            "  warning: {} of the optimum's sweeps did not reach {} transient tolerance",
+            match o.unconverged_points {
+                1 => "1 point".to_string(),
+                n => format!("{n} points"),
+            },
+            if o.unconverged_points == 1 {
+                "its"
+            } else {
+                "their"
+            }
         )?;
     }
     if !single {

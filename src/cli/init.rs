@@ -9,11 +9,11 @@ use std::path::{Path, PathBuf};
 /// Flags of `gearopt init`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Starting design: `ev-reducer` (120 N m, 2000-16000 rpm, the base design
-    /// of `recommend`), `e-axle` (two helical stages on a 340 N m / 194 kW
-    /// motor curve, designs/e-axle.toml), `industrial` (22 kW at 1480 rpm)
-    /// or `paper` (the paper's 40/20 case, dimensionless).
-    #[arg(long, default_value = "ev-reducer", value_parser = kind)]
+    /// Starting design: `e-axle` (two helical stages on a 340 N m / 194 kW
+    /// motor curve, designs/e-axle.toml, the base design of `recommend`),
+    /// `spur-reducer` (ratio 2.56, 120 N m, 2000-16000 rpm), `industrial`
+    /// (22 kW at 1480 rpm) or `paper` (the paper's 40/20 case, dimensionless).
+    #[arg(long, default_value = "e-axle", value_parser = kind)]
     kind: TemplateKind,
     /// File to write (`-` for standard output).
     #[arg(default_value = "design.toml")]

@@ -183,15 +183,10 @@ pub(crate) fn design_or_builtin(path: Option<&Path>, set: &SetArgs) -> Result<De
     design_or(path, set, BUILTIN_PAPER_DESIGN, "built-in paper design")
 }
 
-/// The design file at `path`, or the built-in EV reducer (commands that
+/// The design file at `path`, or the built-in e-axle (commands that
 /// need a physical design).
-pub(crate) fn design_or_ev(path: Option<&Path>, set: &SetArgs) -> Result<Design> {
-    design_or(
-        path,
-        set,
-        gearopt::input::BUILTIN_EV_REDUCER,
-        "built-in EV reducer",
-    )
+pub(crate) fn design_or_e_axle(path: Option<&Path>, set: &SetArgs) -> Result<Design> {
+    design_or(path, set, gearopt::input::BUILTIN_E_AXLE, "built-in e-axle")
 }
 
 fn design_or(path: Option<&Path>, set: &SetArgs, builtin: &str, name: &str) -> Result<Design> {

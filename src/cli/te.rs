@@ -13,7 +13,7 @@ use std::path::PathBuf;
 /// Flags of `gearopt te`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Design file (TOML, physical); the built-in EV reducer when omitted.
+    /// Design file (TOML, physical); the built-in e-axle (designs/e-axle.toml) when omitted.
     design: Option<PathBuf>,
     #[command(flatten)]
     set: SetArgs,
@@ -50,7 +50,7 @@ pub struct Args {
 /// Run `gearopt te`.
 pub fn run(a: Args) -> Result<()> {
     let builtin = a.design.is_none();
-    let design = super::design_or_ev(a.design.as_deref(), &a.set)?;
+    let design = super::design_or_e_axle(a.design.as_deref(), &a.set)?;
     let DesignForm::Physical(p) = &design.form else {
         return Err(input_error(format!(
             "gearopt te needs a physical design (gear geometry); {} is dimensionless",

@@ -14,7 +14,7 @@ const STEEL: PeMaterial = PeMaterial {
     poisson: 0.3,
 };
 
-/// Stage 1 of the EV reducer: 25/40, m 2, b 20, bores 22 / 30 mm.
+/// Stage 1 of the spur reducer: 25/40, m 2, b 20, bores 22 / 30 mm.
 fn ev_mesh(helix_deg: f64) -> Mesh {
     let hand = |h: Hand| (helix_deg > 0.0).then_some(h);
     Mesh::new(

@@ -551,7 +551,7 @@ fn change_without_layout_angle() {
 
 /// The worked example of docs/mounting-datum.md.
 #[test]
-fn ev_reducer_example() {
+fn spur_reducer_example() {
     let (s1, s2) = ev();
     let d = mounting_datum(&s1, &s2, 180.0, 0.0, OperatingCase::NORMAL, 0.05).unwrap();
     let a1 = stage_sigma(&s1, Stage::One, LoadFlank::Drive).unwrap();

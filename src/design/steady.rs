@@ -142,7 +142,7 @@ pub fn in_linear_neighbourhood(seed: &[[f64; 6]], y: &[f64; 6], m: &crate::orbit
 /// [`crate::input::SteadyState::Auto`] shoots when the automatic transient's linear
 /// estimate, averaged over the band, is at least this many system periods.
 /// Measured (BENCHMARKS.md, single thread, objective alone): 0.6-1.0 times
-/// the integration's speed at 100 (designs/ev-reducer.toml), 1.2-1.8 at
+/// the integration's speed at 100 (designs/spur-reducer.toml), 1.2-1.8 at
 /// 66-319 (paper-table2, paper-40-20), 1.5-2.7 from 281 up on periodic
 /// designs, 1.1 on a lightly damped one with chaotic stretches; a whole
 /// `check` 1.8 times faster at 637 (paper-20-20) and 4.2 at 666 (a lightly

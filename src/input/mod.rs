@@ -98,12 +98,13 @@ use stiffness::{RawStiffness, check_stiffness};
 /// built into the binary so it runs without any file.
 pub const BUILTIN_PAPER_DESIGN: &str = include_str!("../../designs/paper-40-20.toml");
 
-/// The built-in base design of `gearopt recommend` (`designs/ev-reducer.toml`):
-/// a two-stage electric-vehicle reducer whose band reaches the mesh resonances.
-pub const BUILTIN_EV_REDUCER: &str = include_str!("../../designs/ev-reducer.toml");
+/// A two-stage spur reducer, ratio 2.56 (`designs/spur-reducer.toml`), whose
+/// band reaches the mesh resonances: a test bed of the dynamic model.
+pub const BUILTIN_SPUR_REDUCER: &str = include_str!("../../designs/spur-reducer.toml");
 
-/// The built-in e-axle (`designs/e-axle.toml`): two helical stages on a
-/// 340 N m / 194 kW motor curve, ratio 9.02 (`gearopt init --kind e-axle`).
+/// The built-in base design of `gearopt recommend` and `gearopt te`
+/// (`designs/e-axle.toml`): two helical stages on a 340 N m / 194 kW motor
+/// curve, ratio 9.02 (`gearopt init` writes it).
 pub const BUILTIN_E_AXLE: &str = include_str!("../../designs/e-axle.toml");
 
 /// Largest design file read, bytes.

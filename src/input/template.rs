@@ -10,12 +10,13 @@ use std::fmt::Write as _;
 /// Which starting design a template carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TemplateKind {
-    /// A two-stage helical e-axle on a motor curve (`designs/e-axle.toml`):
-    /// 340 N m to 5,449 rpm, 194 kW above, 2000-16000 rpm, ratio 9.02.
+    /// The built-in base design of `recommend` (`designs/e-axle.toml`): a
+    /// two-stage helical e-axle on a motor curve, 340 N m to 5,449 rpm,
+    /// 194 kW above, 2000-16000 rpm, ratio 9.02.
     EAxle,
-    /// The built-in base design of `recommend` (`designs/ev-reducer.toml`):
-    /// an electric-vehicle reducer, 120 N m, 2000-16000 rpm.
-    EvReducer,
+    /// A two-stage spur reducer (`designs/spur-reducer.toml`), ratio 2.56,
+    /// 120 N m, 2000-16000 rpm: a test bed of the dynamic model.
+    SpurReducer,
     /// An industrial reducer on a four-pole motor: 22 kW at a single speed,
     /// 1480 rpm, ratio 9.3.
     Industrial,
@@ -27,7 +28,7 @@ impl TemplateKind {
     /// Every kind, in the order `--help` lists them.
     pub const ALL: [TemplateKind; 4] = [
         TemplateKind::EAxle,
-        TemplateKind::EvReducer,
+        TemplateKind::SpurReducer,
         TemplateKind::Industrial,
         TemplateKind::Paper,
     ];
@@ -36,7 +37,7 @@ impl TemplateKind {
     pub fn name(self) -> &'static str {
         match self {
             TemplateKind::EAxle => "e-axle",
-            TemplateKind::EvReducer => "ev-reducer",
+            TemplateKind::SpurReducer => "spur-reducer",
             TemplateKind::Industrial => "industrial",
             TemplateKind::Paper => "paper",
         }
@@ -998,11 +999,11 @@ fn values(kind: TemplateKind) -> &'static [(&'static str, &'static str, &'static
             ("advisor", "grid_points", "12"),
             ("advisor", "mounting_tolerance_deg", "0.5"),
         ],
-        TemplateKind::EvReducer => &[
+        TemplateKind::SpurReducer => &[
             (
                 "",
                 "name",
-                "\"EV reducer, 2 stages, 120 N m, 2000-16000 rpm\"",
+                "\"Spur reducer, 2 stages, 120 N m, 2000-16000 rpm\"",
             ),
             ("", "teeth", "[25, 40, 20, 32]"),
             ("gears", "module_mm", "[2.0, 2.0]"),
@@ -1102,15 +1103,16 @@ fn values(kind: TemplateKind) -> &'static [(&'static str, &'static str, &'static
 fn intro(kind: TemplateKind) -> &'static str {
     match kind {
         TemplateKind::EAxle => {
-            "A single-speed e-axle of a mid-size electric car (designs/e-axle.toml, where the\n\
-             # sources of its figures are cited): two helical stages, ratio 61/21 x 59/19 = 9.02,\n\
-             # ground, tip-relieved and crowned, on a motor curve of 340 N m up to 5,449 rpm and\n\
-             # 194 kW above it, 2,000 to 16,000 rpm."
+            "A single-speed e-axle of a mid-size electric car, the built-in base design of\n\
+             # `gearopt recommend` (designs/e-axle.toml, where the sources of its figures are\n\
+             # cited): two helical stages, ratio 61/21 x 59/19 = 9.02, ground, tip-relieved and\n\
+             # crowned, on a motor curve of 340 N m up to 5,449 rpm and 194 kW above it, 2,000 to\n\
+             # 16,000 rpm."
         }
-        TemplateKind::EvReducer => {
-            "A two-stage electric-vehicle reducer (e-axle), case-hardened steel, 120 N m from\n\
-             # 2,000 to 16,000 rpm (the built-in base design of `gearopt recommend`). The band\n\
-             # reaches the mesh resonances, so phasing can matter."
+        TemplateKind::SpurReducer => {
+            "A two-stage spur reducer, ratio 2.56, case-hardened steel, 120 N m from 2,000 to\n\
+             # 16,000 rpm: a test bed of the dynamic model (the band reaches the mesh resonances,\n\
+             # so phasing can matter), not a production e-axle (see `--kind e-axle`)."
         }
         TemplateKind::Industrial => {
             "An industrial reducer on a four-pole motor: 22 kW at 1480 rpm (one speed), ratio\n\

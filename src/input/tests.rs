@@ -818,8 +818,8 @@ fn templates_parse_to_their_designs_without_warnings() {
     }
     let ea = parse(&design_template(TemplateKind::EAxle)).unwrap();
     assert_eq!(ea, parse(super::BUILTIN_E_AXLE).unwrap());
-    let ev = parse(&design_template(TemplateKind::EvReducer)).unwrap();
-    assert_eq!(ev, parse(BUILTIN_EV_REDUCER).unwrap());
+    let ev = parse(&design_template(TemplateKind::SpurReducer)).unwrap();
+    assert_eq!(ev, parse(BUILTIN_SPUR_REDUCER).unwrap());
     let paper = parse(&design_template(TemplateKind::Paper)).unwrap();
     assert_eq!(paper, parse(BUILTIN_PAPER_DESIGN).unwrap());
     let ind = parse(&design_template(TemplateKind::Industrial)).unwrap();

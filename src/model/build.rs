@@ -183,10 +183,13 @@ fn design_piece_law(
     p: &PhysicalSpec,
     stages: &[StageReport; 2],
     scales: &super::physical::PhysicalScales,
-) -> Result<(super::pieces::PieceLaw, [crate::contact::ContactLaw; 2])> {
+) -> Result<(
+    std::sync::Arc<super::pieces::PieceLaw>,
+    [crate::contact::ContactLaw; 2],
+)> {
     let laws = design_laws(design.teeth, p, stages)?;
     let k_m = [stages[0].curve.mean_n_per_m, stages[1].curve.mean_n_per_m];
-    let table = super::contact::piece_law(
+    let table = super::contact::shared_piece_law(
         design.teeth,
         &laws,
         k_m,
@@ -513,15 +516,15 @@ pub fn train_from_design(design: &Design) -> Result<GearTrain> {
                 Some(_) => (None, None),
                 None => {
                     let (law, laws) = design_piece_law(design, p, &stages, &scales)?;
-                    (Some(std::sync::Arc::new(law)), Some(laws))
+                    (Some(law), Some(laws))
                 }
             };
             let torque = design.operating.torque_curve().map(|curve| {
                 let k_m = [stages[0].curve.mean_n_per_m, stages[1].curve.mean_n_per_m];
-                let table = law
-                    .clone()
-                    .zip(laws)
-                    .map(|(l, laws)| (l, laws, k_m, scales.b_n_m, design.teeth));
+                let table = law.clone().zip(laws).map(|(l, laws)| {
+                    let w_s = scales.static_mesh_forces_n();
+                    (l, laws, k_m, scales.b_n_m, design.teeth, w_s)
+                });
                 std::sync::Arc::new(super::torque::TorqueLoad::new(
                     curve.clone(),
                     p.torque_nm,

@@ -264,6 +264,11 @@ pub fn stage_pieces(
 /// within [`PIECE_TOL`] of the static mesh force on both stages, else 4 + 2.
 /// `k_m` the stages' mean mesh stiffnesses (N/m, the mapping's), `b_n` the
 /// reference half backlash (m), `w_s` the static mesh forces (N).
+///
+/// The 2 + 1 fit is first tried on every [`PRECHECK_STRIDE`]-th phase of
+/// the grid: a phase there beyond the tolerance decides for 4 + 2 without
+/// fitting the whole grid twice (the choice is the one the whole grid
+/// makes, since those phases are grid phases).
 pub fn piece_law(
     teeth: [u32; 4],
     laws: &[ContactLaw; 2],
@@ -277,11 +282,125 @@ pub fn piece_law(
             stage_pieces(&laws[1], law_grid(teeth, 1), widths, w_s[1], k_m[1], b_n)?,
         ])
     };
-    let narrow = build([2, 1])?;
-    let within = (0..2).all(|s| narrow[s].max_error * k_m[s] * b_n <= PIECE_TOL * w_s[s].abs());
-    let stages = if within { narrow } else { build([4, 2])? };
+    let within = |s: usize, max_error: f64| max_error * k_m[s] * b_n <= PIECE_TOL * w_s[s].abs();
+    let mut narrow_fails = false;
+    for s in 0..2 {
+        let e = stage_max_error(&laws[s], law_grid(teeth, s), [2, 1], w_s[s], k_m[s], b_n)?;
+        narrow_fails |= !within(s, e);
+    }
+    let stages = if narrow_fails {
+        build([4, 2])?
+    } else {
+        let narrow = build([2, 1])?;
+        if (0..2).all(|s| within(s, narrow[s].max_error)) {
+            narrow
+        } else {
+            build([4, 2])?
+        }
+    };
     Ok(PieceLaw {
         stages,
         slices: [laws[0].n_slices(), laws[1].n_slices()],
     })
+}
+
+/// Every how many grid phases the 2 + 1 pre-check of [`piece_law`] fits.
+pub const PRECHECK_STRIDE: usize = 64;
+
+/// The largest force error of [`stage_pieces`] over every
+/// [`PRECHECK_STRIDE`]-th phase of its grid, in the same units and by the
+/// same arithmetic as its `max_error`.
+fn stage_max_error(
+    law: &ContactLaw,
+    grid: usize,
+    [p, q]: [usize; 2],
+    w_s_n: f64,
+    k_m: f64,
+    b_n: f64,
+) -> Result<f64> {
+    let errors: Vec<Result<f64>> = (0..grid)
+        .step_by(PRECHECK_STRIDE)
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map_init(
+            || (Workspace::default(), Vec::new()),
+            |(ws, out), k| {
+                let psi = k as f64 / grid as f64;
+                let ed = law.pieces_into(psi, Flank::Drive, p, Some(w_s_n), ws, out)?;
+                let ec = law.pieces_into(psi, Flank::Coast, q, None, ws, out)?;
+                Ok(ed.max(ec))
+            },
+        )
+        .collect();
+    let mut err: f64 = 0.0;
+    for e in errors {
+        let e = e?;
+        err = if e > err { e } else { err };
+    }
+    Ok(err / (k_m * b_n))
+}
+
+/// Piece laws kept by [`shared_piece_law`] (a 4 + 2 law of both stages is
+/// about 3 MB); the least recently used is dropped beyond it.
+pub const SHARED_LAWS: usize = 16;
+
+/// What a piece law is a function of: the teeth, each stage's contact-law
+/// input with its resolved slice count, and the mapping's scales and
+/// static forces (bits).
+#[derive(PartialEq)]
+struct LawKey {
+    teeth: [u32; 4],
+    stages: [ContactStage; 2],
+    slices: [usize; 2],
+    scales: [u64; 5],
+}
+
+/// The process's shared piece laws, most recently used last.
+static SHARED: std::sync::Mutex<Vec<(LawKey, std::sync::Arc<PieceLaw>)>> =
+    std::sync::Mutex::new(Vec::new());
+
+/// [`piece_law`], shared: trains built from the same design (the advisor
+/// builds one per refinement, rating and candidate check) and the refits of
+/// a torque curve at the same rung fit the same law once. The lock is not
+/// held while fitting (the fit runs on rayon): two threads may fit the same
+/// law, and their tables are the same.
+pub fn shared_piece_law(
+    teeth: [u32; 4],
+    laws: &[ContactLaw; 2],
+    k_m: [f64; 2],
+    b_n: f64,
+    w_s: [f64; 2],
+) -> Result<std::sync::Arc<PieceLaw>> {
+    let key = LawKey {
+        teeth,
+        stages: [laws[0].stage().clone(), laws[1].stage().clone()],
+        slices: [laws[0].n_slices(), laws[1].n_slices()],
+        scales: [
+            k_m[0].to_bits(),
+            k_m[1].to_bits(),
+            b_n.to_bits(),
+            w_s[0].to_bits(),
+            w_s[1].to_bits(),
+        ],
+    };
+    let lock = || SHARED.lock().unwrap_or_else(|e| e.into_inner());
+    {
+        let mut kept = lock();
+        if let Some(i) = kept.iter().position(|(k, _)| *k == key) {
+            let entry = kept.remove(i);
+            let law = entry.1.clone();
+            kept.push(entry);
+            return Ok(law);
+        }
+    }
+    let law = std::sync::Arc::new(piece_law(teeth, laws, k_m, b_n, w_s)?);
+    let mut kept = lock();
+    if let Some(i) = kept.iter().position(|(k, _)| *k == key) {
+        return Ok(kept[i].1.clone());
+    }
+    if kept.len() >= SHARED_LAWS {
+        kept.remove(0);
+    }
+    kept.push((key, law.clone()));
+    Ok(law)
 }

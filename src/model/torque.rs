@@ -36,7 +36,7 @@
 //! itself ([`std::borrow::Cow::Borrowed`]) and no work is added per step.
 
 use super::GearTrain;
-use super::contact::{PIECE_TOL, piece_law};
+use super::contact::{PIECE_TOL, shared_piece_law};
 use super::pieces::PieceLaw;
 use crate::contact::ContactLaw;
 use crate::error::{Error, Result};
@@ -72,6 +72,10 @@ struct Refit {
     laws: [ContactLaw; 2],
     k_m: [f64; 2],
     b_n: f64,
+    /// Static mesh forces at the design torque, N: a rung's forces are
+    /// these times `rung / T_d`, the same bits from whichever torque the
+    /// rung is reached (so trains of one design share the rung's law).
+    w_design: [f64; 2],
     /// Refitted tables by torque bits, oldest first.
     cache: Mutex<Vec<(u64, Arc<PieceLaw>)>>,
 }
@@ -97,15 +101,22 @@ impl PartialEq for TorqueLoad {
 impl TorqueLoad {
     /// The curve `curve` of a train built at `design_torque_nm`, with its
     /// piece table and the contact laws, mean mesh stiffnesses (N/m),
-    /// reference half backlash (m) and teeth behind it (`None`: the smooth
-    /// law).
+    /// reference half backlash (m), teeth and static mesh forces at the
+    /// design torque (N) behind it (`None`: the smooth law).
     #[allow(clippy::type_complexity)]
     pub fn new(
         curve: TorqueCurve,
         design_torque_nm: f64,
-        table: Option<(Arc<PieceLaw>, [ContactLaw; 2], [f64; 2], f64, [u32; 4])>,
+        table: Option<(
+            Arc<PieceLaw>,
+            [ContactLaw; 2],
+            [f64; 2],
+            f64,
+            [u32; 4],
+            [f64; 2],
+        )>,
     ) -> TorqueLoad {
-        let refit = table.and_then(|(law, laws, k_m, b_n, teeth)| {
+        let refit = table.and_then(|(law, laws, k_m, b_n, teeth, w_design)| {
             let exact = law.stages.iter().all(|s| s.max_error == 0.0);
             (!exact).then(|| Refit {
                 design: law,
@@ -113,6 +124,7 @@ impl TorqueLoad {
                 laws,
                 k_m,
                 b_n,
+                w_design,
                 cache: Mutex::new(Vec::new()),
             })
         });
@@ -159,7 +171,11 @@ impl TorqueLoad {
             .ceil()
             .max(0.0);
         let rung = (td / REFIT_RATIO.powf(k)).min(torque_nm);
-        let w_s = w_s.map(|w| w * rung / torque_nm);
+        let w_s = if rung == torque_nm {
+            w_s
+        } else {
+            r.w_design.map(|w| w * (rung / td))
+        };
         let torque_nm = rung;
         let key = torque_nm.to_bits();
         let poisoned = || Error::invalid("torque curve", "a refit cache", "not poisoned");
@@ -172,7 +188,7 @@ impl TorqueLoad {
         {
             return Ok(Some(law.clone()));
         }
-        let law = Arc::new(piece_law(r.teeth, &r.laws, r.k_m, r.b_n, w_s)?);
+        let law = shared_piece_law(r.teeth, &r.laws, r.k_m, r.b_n, w_s)?;
         let mut cache = r.cache.lock().map_err(|_| poisoned())?;
         if let Some((_, kept)) = cache.iter().find(|(k, _)| *k == key) {
             return Ok(Some(kept.clone()));

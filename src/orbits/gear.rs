@@ -6,10 +6,11 @@ use super::flow::{Family, Flow, Mat};
 use crate::analysis::response::Plan;
 use crate::analysis::response::Tabulated;
 use crate::error::{Error, Result};
-use crate::model::pieces::{LawKind, PieceRow};
+use crate::model::pieces::{LawKind, PieceLaw, PieceRow};
 use crate::model::row::TableRow;
 use crate::model::{Coefficients, Excitation, GearTrain};
 use crate::settings::{SimSettings, StepsPerPeriod};
+use std::sync::{Arc, Mutex};
 
 pub use crate::model::row::backlash_slope;
 
@@ -79,7 +80,7 @@ fn jacobian_times_of<R: TableRow>(c: &Coefficients, row: &R, y: &[f64; 6], phi: 
 #[derive(Debug, Clone)]
 pub struct GearFlow {
     c: Coefficients,
-    table: FlowTable,
+    table: Arc<FlowTable>,
     h: f64,
     n_p: usize,
     sys_tp: usize,
@@ -89,6 +90,20 @@ impl GearFlow {
     /// The flow of `train` at `(omega1, phi2)` with exactly `n_p` steps per
     /// `Tp`; errors name `omega1`, `phi2` or `steps_per_period` out of range.
     pub fn new(train: &GearTrain, omega1: f64, phi2: f64, n_p: u32) -> Result<GearFlow> {
+        Self::with_cache(train, omega1, phi2, n_p, None)
+    }
+
+    /// [`GearFlow::new`], taking a contact-law table from `cache` when the
+    /// speed's law and loads are those it holds (the rows of a contact law
+    /// do not depend on `Omega1` at a fixed step count, only the step `h`
+    /// does), and leaving the table built there otherwise.
+    fn with_cache(
+        train: &GearTrain,
+        omega1: f64,
+        phi2: f64,
+        n_p: u32,
+        cache: Option<&Mutex<Option<CachedTable>>>,
+    ) -> Result<GearFlow> {
         if !(phi2.is_finite() && (0.0..1.0).contains(&phi2)) {
             return Err(Error::invalid("phi2", phi2, "a number in [0, 1)"));
         }
@@ -98,9 +113,8 @@ impl GearFlow {
         };
         let train = &*train.at_omega1(omega1)?;
         let plan = Plan::new(train, omega1, &settings)?;
-        Ok(GearFlow {
-            c: train.coefficients(),
-            table: match train.law_kind() {
+        let build = || -> Arc<FlowTable> {
+            Arc::new(match train.law_kind() {
                 LawKind::Smooth => FlowTable::Smooth(Excitation::table(train, omega1, phi2, &plan)),
                 LawKind::Pieces21 => {
                     FlowTable::Pieces21(PieceRow::table(train, omega1, phi2, &plan))
@@ -108,12 +122,45 @@ impl GearFlow {
                 LawKind::Pieces42 => {
                     FlowTable::Pieces42(PieceRow::table(train, omega1, phi2, &plan))
                 }
-            },
+            })
+        };
+        let table = match (cache, &train.law) {
+            // The smooth law's rows hold the speed (`e Omega^2`): no reuse.
+            (Some(cache), Some(law)) => {
+                let loads = [train.params.f1.to_bits(), train.params.f2.to_bits()];
+                let mut slot = cache.lock().unwrap_or_else(|e| e.into_inner());
+                match &*slot {
+                    Some(c) if Arc::ptr_eq(&c.law, law) && c.loads == loads => c.table.clone(),
+                    _ => {
+                        let table = build();
+                        *slot = Some(CachedTable {
+                            law: law.clone(),
+                            loads,
+                            table: table.clone(),
+                        });
+                        table
+                    }
+                }
+            }
+            _ => build(),
+        };
+        Ok(GearFlow {
+            c: train.coefficients(),
+            table,
             h: plan.h,
             n_p: plan.n_p as usize,
             sys_tp: plan.sys_tp as usize,
         })
     }
+}
+
+/// A contact-law table of a [`GearFamily`] with the law and the loads it
+/// was built for (the law is held, so its address cannot be reused).
+#[derive(Debug)]
+struct CachedTable {
+    law: Arc<PieceLaw>,
+    loads: [u64; 2],
+    table: Arc<FlowTable>,
 }
 
 impl Flow<6> for GearFlow {
@@ -132,17 +179,17 @@ impl Flow<6> for GearFlow {
     #[inline(always)]
     fn field(&self, j: usize, y: &[f64; 6]) -> [f64; 6] {
         let c = &self.c;
-        with_rows!(&self.table, t => t[j % t.len()].derivative(c, y))
+        with_rows!(&*self.table, t => t[j % t.len()].derivative(c, y))
     }
     #[inline(always)]
     fn jacobian(&self, j: usize, y: &[f64; 6]) -> Mat<6> {
         let c = &self.c;
-        with_rows!(&self.table, t => jacobian_of(c, &t[j % t.len()], y))
+        with_rows!(&*self.table, t => jacobian_of(c, &t[j % t.len()], y))
     }
     #[inline(always)]
     fn jacobian_times(&self, j: usize, y: &[f64; 6], phi: &Mat<6>) -> Mat<6> {
         let c = &self.c;
-        with_rows!(&self.table, t => jacobian_times_of(c, &t[j % t.len()], y, phi))
+        with_rows!(&*self.table, t => jacobian_times_of(c, &t[j % t.len()], y, phi))
     }
 }
 
@@ -156,6 +203,9 @@ pub struct GearFamily<'a> {
     pub phi2: f64,
     /// RK4 steps per mesh period `Tp`, the same at every `Omega1`.
     pub n_p: u32,
+    /// The last contact-law table built (shared by the clones): the
+    /// corrector's many flows at nearby speeds of one law rung reuse it.
+    cache: Arc<Mutex<Option<CachedTable>>>,
 }
 
 impl<'a> GearFamily<'a> {
@@ -177,6 +227,7 @@ impl<'a> GearFamily<'a> {
             train,
             phi2,
             n_p: plan.n_p,
+            cache: Arc::default(),
         })
     }
 
@@ -193,7 +244,7 @@ impl<'a> GearFamily<'a> {
 impl Family<6> for GearFamily<'_> {
     type Flow = GearFlow;
     fn flow(&self, omega1: f64) -> Result<GearFlow> {
-        GearFlow::new(self.train, omega1, self.phi2, self.n_p)
+        GearFlow::with_cache(self.train, omega1, self.phi2, self.n_p, Some(&self.cache))
     }
 }
 
@@ -269,6 +320,33 @@ mod tests {
             let want = f.jacobian(j, &y) * phi;
             let got = f.jacobian_times(j, &y, &phi);
             assert!((want - got).amax() < 1e-14, "{}", (want - got).amax());
+        }
+    }
+
+    #[test]
+    fn a_family_reuses_its_contact_table_and_equals_fresh_flows() {
+        let d = crate::input::parse_design(
+            include_str!("../../tests/fixtures/torque-curve-helical.toml"),
+            std::path::Path::new("torque-curve-helical.toml"),
+        )
+        .unwrap();
+        let train = crate::model::build::train_from_design(&d).unwrap();
+        let p = train.physical.as_ref().unwrap();
+        let family = GearFamily::new(&train, 0.2, &SimSettings::default(), 0.1).unwrap();
+        // Two speeds below the base speed (one torque, one table), then one
+        // on another rung of the refit ladder.
+        let speeds = [3000.0, 3100.0, 15500.0].map(|n| p.omega1_from_rpm(n));
+        let flows: Vec<GearFlow> = speeds.iter().map(|&w| family.flow(w).unwrap()).collect();
+        assert!(Arc::ptr_eq(&flows[0].table, &flows[1].table));
+        assert!(!Arc::ptr_eq(&flows[1].table, &flows[2].table));
+        let y = [1.2, 0.9, -0.1, 0.05, -0.02, 0.01];
+        for (f, &w) in flows.iter().zip(&speeds) {
+            let fresh = GearFlow::new(&train, w, 0.2, family.n_p).unwrap();
+            assert_eq!(f.h.to_bits(), fresh.h.to_bits());
+            for j in [0, 17, 4001, f.n_p * f.sys_tp * 2 - 1] {
+                let (a, b) = (f.field(j, &y), fresh.field(j, &y));
+                assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "j {j}");
+            }
         }
     }
 

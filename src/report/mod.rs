@@ -52,8 +52,8 @@ mod tests {
         assert_eq!(t, "EV \\# &lt;img src=x onerror=alert(1)&gt; \\| a\\_b");
         assert_eq!(super::md_text(&"x".repeat(500)).len(), 203);
         assert_eq!(
-            super::md_text("EV reducer, 2 stages, 120 N m"),
-            "EV reducer, 2 stages, 120 N m"
+            super::md_text("Spur reducer, 2 stages, 120 N m"),
+            "Spur reducer, 2 stages, 120 N m"
         );
     }
 }

@@ -379,14 +379,34 @@ fn rule_rank_words(r: crate::input::RankBy) -> &'static str {
 
 /// The ranked candidates, one table row each.
 fn ranked_table(md: &mut String, rec: &Recommendation) {
+    // Helical sets: the normal module and the helix angle of each stage.
+    let helical = rec
+        .candidates
+        .iter()
+        .any(|c| c.helix_angle_deg.iter().any(|&b| b > 0.0));
     let _ = writeln!(
         md,
-        "## Ranked candidates\n\n| rank | teeth | ratio (error) | modules (mm) | face widths (mm) | centre distances (mm) | Phi_2 | phasing matters? | optimal phi_2 | mounting angle | vs worst | tolerance loss | vibration (mm/s) | mass (kg) | Pareto layer (1 = front) | ISO 6336 with the model's K_v | sizing loop |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "## Ranked candidates\n\n| rank | teeth | ratio (error) | {} | face widths (mm) | centre distances (mm) | Phi_2 | phasing matters? | optimal phi_2 | mounting angle | vs worst | tolerance loss | vibration (mm/s) | mass (kg) | Pareto layer (1 = front) | ISO 6336 with the model's K_v | sizing loop |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|{}",
+        if helical {
+            "normal modules m_n (mm) | helix angles beta (deg)"
+        } else {
+            "modules (mm)"
+        },
+        if helical { "---|" } else { "" }
     );
     for c in &rec.candidates {
+        let helix = if helical {
+            format!(
+                " | {} / {}",
+                f(c.helix_angle_deg[0], 1),
+                f(c.helix_angle_deg[1], 1)
+            )
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             md,
-            "| {}{} | {}/{}/{}/{} | {} ({:+.3} %) | {} / {} | {} / {} | {} / {} | {} | {} | {} | {} | {} +/- {} % | {} | {} | {} | {} | {} | {} |",
+            "| {}{} | {}/{}/{}/{} | {} ({:+.3} %) | {} / {}{} | {} / {} | {} / {} | {} | {} | {} | {} | {} +/- {} % | {} | {} | {} | {} | {} | {} |",
             c.rank,
             if c.reference { " *ref*" } else { "" },
             c.teeth[0],
@@ -397,6 +417,7 @@ fn ranked_table(md: &mut String, rec: &Recommendation) {
             c.ratio_error * 100.0,
             c.module_mm[0],
             c.module_mm[1],
+            helix,
             f(c.face_width_mm[0], 1),
             f(c.face_width_mm[1], 1),
             f(c.centre_distance_mm[0], 2),

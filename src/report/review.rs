@@ -525,8 +525,16 @@ fn convergence_section(check: &CheckReport) -> String {
         },
         if o.unconverged_points > 0 {
             format!(
-                " **{} points of the optimum's sweeps did not reach their transient tolerance.**",
-                o.unconverged_points
+                " **{} of the optimum's sweeps did not reach {} transient tolerance.**",
+                match o.unconverged_points {
+                    1 => "1 point".to_string(),
+                    n => format!("{n} points"),
+                },
+                if o.unconverged_points == 1 {
+                    "its"
+                } else {
+                    "their"
+                }
             )
         } else {
             String::new()

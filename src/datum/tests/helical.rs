@@ -120,7 +120,7 @@ fn train(
 fn trains() -> Vec<(Mesh, Mesh)> {
     use Hand::{Left, Right};
     vec![
-        // The helical EV reducer of tests/fixtures/helical-relief.toml.
+        // The helical spur reducer of tests/fixtures/helical-relief.toml.
         train(
             [25, 40, 20, 32],
             [2.0, 2.0],
@@ -653,7 +653,7 @@ fn helical_worked_example() {
     let turn = centreline_turn_deg(&g, 15.0);
     eprintln!("d = 200, beta = 20, y = 15: {turn:.6} deg");
     assert!((turn - EX_TURN).abs() < 5e-7, "{turn}");
-    // The helical EV reducer.
+    // The helical spur reducer.
     let (s1, s2) = trains().remove(0);
     let n = OperatingCase::NORMAL;
     let d = mounting_datum(&s1, &s2, 180.0, 0.0, n, 0.05).unwrap();

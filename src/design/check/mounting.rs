@@ -142,7 +142,7 @@ mod tests {
             m.note
         );
         assert!(m.planes().is_some());
-        let spur = mounting(include_str!("../../../designs/ev-reducer.toml"));
+        let spur = mounting(include_str!("../../../designs/spur-reducer.toml"));
         assert_eq!(spur.reference, "absolute");
         assert!(spur.planes().is_none());
         assert!(

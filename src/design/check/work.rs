@@ -9,7 +9,7 @@ use crate::model::GearTrain;
 use crate::settings::SimSettings;
 
 /// Speed-grid refinement levels [`work_estimate`] assumes: one refinement
-/// that does not converge, then one that does (what designs/ev-reducer.toml
+/// that does not converge, then one that does (what designs/spur-reducer.toml
 /// and designs/paper-table2.toml do; the paper's dimensionless designs
 /// converge at the first level and need about half the simulations).
 pub const ESTIMATE_LEVELS: usize = 2;

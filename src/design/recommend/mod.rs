@@ -111,8 +111,13 @@ pub struct Candidate {
     /// Vibration at the mounting a reviewer would use (the rounded optimum
     /// when phasing matters, else as drawn), `J b_n w_n` (m/s).
     pub vibration_m_s: f64,
-    /// Module per stage (mm), snapped to ISO 54.
+    /// Module per stage (mm), snapped to ISO 54: the normal module `m_n`
+    /// of a helical stage.
     pub module_mm: [f64; 2],
+    /// Helix angle `beta` per stage at the reference circle (degrees; 0 =
+    /// spur): sized within `[limits] helix_angle_deg` when the base design
+    /// gives that range, else the base design's.
+    pub helix_angle_deg: [f64; 2],
     /// Face width per stage (mm).
     pub face_width_mm: [f64; 2],
     /// Centre distance per stage (mm).
@@ -562,6 +567,10 @@ impl<'a> Prepared<'a> {
             sizing_loop,
             vibration_m_s: check.mounting_objective * sc.b_n_m * sc.w_n_rad_s,
             module_mm: [sizes[0].module_mm, sizes[1].module_mm],
+            helix_angle_deg: match &design.form {
+                crate::input::DesignForm::Physical(p) => p.gears.helix_angle_deg,
+                crate::input::DesignForm::Dimensionless(_) => [0.0; 2],
+            },
             face_width_mm: [sizes[0].face_width_mm, sizes[1].face_width_mm],
             centre_distance_mm: [sizes[0].centre_distance_mm, sizes[1].centre_distance_mm],
             profile_shift: set.profile_shift,
