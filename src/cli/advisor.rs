@@ -533,12 +533,36 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
         )?;
         return Ok(());
     }
+    // Helical sets: the normal module and the helix angle of each stage.
+    let helical = rec
+        .candidates
+        .iter()
+        .any(|c| c.helix_angle_deg.iter().any(|&b| b > 0.0));
+    let helix = |c: &gearopt::design::recommend::Candidate| {
+        if helical {
+            format!(
+                " {:>9}",
+                format!(
+                    "{}/{}",
+                    num(c.helix_angle_deg[0]),
+                    num(c.helix_angle_deg[1])
+                )
+            )
+        } else {
+            String::new()
+        }
+    };
     outln!(
-        "  {:>4} {:>14} {:>9} {:>9} {:>11} {:>7} {:>8} {:>10} {:>10} {:>9} {:>11} {:>8}  ISO 6336",
+        "  {:>4} {:>14} {:>9} {:>9}{} {:>11} {:>7} {:>8} {:>10} {:>10} {:>9} {:>11} {:>8}  ISO 6336",
         "rank",
         "teeth",
         "ratio",
-        "modules",
+        if helical { "m_n mm" } else { "modules" },
+        if helical {
+            format!(" {:>9}", "beta deg")
+        } else {
+            String::new()
+        },
         "widths",
         "Phi_2",
         "matters",
@@ -550,7 +574,7 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
     )?;
     for c in &rec.candidates {
         outln!(
-            "  {:>4} {:>14} {:>9} {:>9} {:>11} {:>7} {:>8} {:>10} {:>10} {:>9} {:>11} {:>8}  {}",
+            "  {:>4} {:>14} {:>9} {:>9}{} {:>11} {:>7} {:>8} {:>10} {:>10} {:>9} {:>11} {:>8}  {}",
             format!("{}{}", c.rank, if c.reference { "r" } else { "" }),
             format!(
                 "{}/{}/{}/{}",
@@ -558,6 +582,7 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
             ),
             num(c.ratio),
             format!("{}/{}", c.module_mm[0], c.module_mm[1]),
+            helix(c),
             format!("{}/{}", num(c.face_width_mm[0]), num(c.face_width_mm[1])),
             num(c.phasing_range),
             if c.phasing_matters { "yes" } else { "no" },
@@ -594,12 +619,14 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
     Ok(())
 }
 
-/// The rating column: pass or FAIL with the binding limits, and the flags.
+/// The rating column: the verdict (pass, NOT CONVERGED, NOT RATED, FAIL)
+/// with the flags, as the report's table.
 pub(crate) fn rating_words(c: &gearopt::design::recommend::Candidate) -> String {
-    match &c.rating {
-        None => "-".to_string(),
-        Some(r) if r.pass && r.flags.is_empty() => "pass".to_string(),
-        Some(r) if r.pass => format!("pass; {}", r.flags.join("; ")),
-        Some(r) => format!("FAIL: {}", r.flags.join("; ")),
+    match (c.rating_status, &c.rating) {
+        (None, _) | (_, None) => "-".to_string(),
+        (Some(s), Some(r)) if s.is_pass() && r.flags.is_empty() => "pass".to_string(),
+        (Some(s), Some(r)) if s.is_pass() => format!("pass; {}", r.flags.join("; ")),
+        (Some(s), Some(r)) if r.flags.is_empty() => s.word().to_uppercase(),
+        (Some(s), Some(r)) => format!("{}: {}", s.word().to_uppercase(), r.flags.join("; ")),
     }
 }

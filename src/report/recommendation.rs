@@ -567,16 +567,26 @@ fn loop_section(l: &SizingLoop) -> String {
 }
 
 /// A candidate in words: `teeth 20/27/18/34 (modules 3 / 4 mm, face widths
-/// 44.5 / 50.0 mm, 10.09 kg)`.
+/// 44.5 / 50.0 mm, 10.09 kg)`; a helical set gives its normal modules and
+/// helix angles.
 fn set_words(c: &Candidate) -> String {
+    let modules = if c.helix_angle_deg.iter().any(|&b| b > 0.0) {
+        format!(
+            "normal modules m_n {} / {} mm, helix angles {} / {} deg",
+            c.module_mm[0],
+            c.module_mm[1],
+            f(c.helix_angle_deg[0], 1),
+            f(c.helix_angle_deg[1], 1)
+        )
+    } else {
+        format!("modules {} / {} mm", c.module_mm[0], c.module_mm[1])
+    };
     format!(
-        "teeth {}/{}/{}/{} (modules {} / {} mm, face widths {} / {} mm, {} kg)",
+        "teeth {}/{}/{}/{} ({modules}, face widths {} / {} mm, {} kg)",
         c.teeth[0],
         c.teeth[1],
         c.teeth[2],
         c.teeth[3],
-        c.module_mm[0],
-        c.module_mm[1],
         f(c.face_width_mm[0], 1),
         f(c.face_width_mm[1], 1),
         f(c.mass_kg, 2)

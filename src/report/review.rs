@@ -116,14 +116,26 @@ pub fn inputs_section(
                 .as_ref()
                 .expect("physical designs have scales");
             for (s, r) in st.iter().enumerate() {
-                let _ = writeln!(
-                    md,
-                    "| stage {}: module, face width, centre distance | {} mm, {} mm, {} mm |",
-                    s + 1,
-                    f(p.gears.module_mm[s], 3),
-                    f(p.gears.face_width_mm[s], 2),
-                    f(r.centre_distance_mm, 2)
-                );
+                if p.gears.helix_angle_deg[s] > 0.0 {
+                    let _ = writeln!(
+                        md,
+                        "| stage {}: normal module m_n, helix angle beta, face width, centre distance | {} mm, {} deg, {} mm, {} mm |",
+                        s + 1,
+                        f(p.gears.module_mm[s], 3),
+                        f(p.gears.helix_angle_deg[s], 2),
+                        f(p.gears.face_width_mm[s], 2),
+                        f(r.centre_distance_mm, 2)
+                    );
+                } else {
+                    let _ = writeln!(
+                        md,
+                        "| stage {}: module, face width, centre distance | {} mm, {} mm, {} mm |",
+                        s + 1,
+                        f(p.gears.module_mm[s], 3),
+                        f(p.gears.face_width_mm[s], 2),
+                        f(r.centre_distance_mm, 2)
+                    );
+                }
                 let _ = writeln!(
                     md,
                     "| stage {}: contact ratio; mean mesh stiffness (potential energy / ISO 6336-1) | {}; {:.3e} / {:.3e} N/m |",

@@ -226,18 +226,22 @@ impl Stage {
         p.max(w)
     }
 
+    /// Centre distance `a = m_n (z_p + z_w) / (2 cos(beta))`, mm, of normal
+    /// module `m` (mm).
     pub(super) fn centre_distance_mm(&self, m: f64) -> f64 {
-        m * (self.pinion_teeth + self.wheel_teeth) / 2.0
+        m * (self.pinion_teeth + self.wheel_teeth) / (2.0 * self.cos_beta)
     }
 
-    /// Module at which `a = a_max`, mm.
+    /// Normal module at which `a = a_max`, mm.
     pub(super) fn module_at_centre_distance(&self, a: f64) -> f64 {
-        2.0 * a / (self.pinion_teeth + self.wheel_teeth)
+        2.0 * a * self.cos_beta / (self.pinion_teeth + self.wheel_teeth)
     }
 
+    /// Mass of both gears as solid discs of the reference diameters `d = z
+    /// m_n / cos(beta)`, kg.
     pub(super) fn mass_kg(&self, l: &SizingLimits, m: f64, b: f64) -> f64 {
         let zz = self.pinion_teeth.powi(2) + self.wheel_teeth.powi(2);
-        l.density_kg_m3 * PI / 4.0 * b * m * m * zz * 1e-9
+        l.density_kg_m3 * PI / 4.0 * b * m * m * zz * 1e-9 / (self.cos_beta * self.cos_beta)
     }
 
     /// Lower bounds on `m^2 b` (mm^3) from the four stress limits

@@ -397,3 +397,32 @@ fn rated_sizing_names_the_rated_limit_when_infeasible() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn helical_centre_distance_and_mass_are_those_of_the_built_gears() {
+    // The sizing's module is the normal module: the centre distance, the
+    // module that reaches a_max and the mass are those of the transverse
+    // section the geometry builds (d = z m_n / cos(beta)).
+    let l = SizingLimits {
+        centre_distance_max_mm: Some(120.0),
+        ..SizingLimits::default()
+    };
+    for beta in [0.0, 18.0, 30.0] {
+        let stage = Stage::new(1, 21, 61, 340e3, &l, beta).unwrap();
+        let (m, b) = (2.5, 30.0);
+        let size = stage.evaluate(&l, m, b);
+        let hand = (beta > 0.0).then_some(crate::geometry::Hand::Right);
+        let gear = |z| Gear::helical(z, m, 20.0, 0.0, beta, hand).unwrap();
+        let (p, w) = (gear(21), gear(61));
+        let a = p.pitch_radius_mm + w.pitch_radius_mm;
+        assert_relative_eq!(size.centre_distance_mm, a, max_relative = 1e-12);
+        let mass = l.density_kg_m3
+            * std::f64::consts::PI
+            * b
+            * (p.pitch_radius_mm.powi(2) + w.pitch_radius_mm.powi(2))
+            * 1e-9;
+        assert_relative_eq!(size.mass_kg, mass, max_relative = 1e-12);
+        let m_at = stage.module_at_centre_distance(120.0);
+        assert_relative_eq!(stage.centre_distance_mm(m_at), 120.0, max_relative = 1e-12);
+    }
+}
