@@ -136,6 +136,12 @@ impl ContactLaw {
 /// Adds segments to the sorted `chosen` (non-empty) greedily until `p` are
 /// kept or the error is 0; returns the largest error.
 fn greedy(segs: &[Segment], chosen: &mut Vec<usize>, p: usize) -> f64 {
+    greedy_scan(segs, chosen, p, true)
+}
+
+/// [`greedy`], scanning only the largest gap first when `prune` (the same
+/// result as the full scan, see the comment inside; the tests compare).
+fn greedy_scan(segs: &[Segment], chosen: &mut Vec<usize>, p: usize, prune: bool) -> f64 {
     loop {
         // Errors of the gaps: before chosen[0], between neighbours, tail.
         let (mut top, mut top_at, mut second) = (0.0, usize::MAX, 0.0);
@@ -152,27 +158,62 @@ fn greedy(segs: &[Segment], chosen: &mut Vec<usize>, p: usize) -> f64 {
         if chosen.len() >= p || top == 0.0 {
             return top;
         }
-        let mut best = (f64::INFINITY, 0usize, 0usize);
-        let mut g = 0; // gap index of candidate i: chosen entries below i
-        for i in 0..segs.len() {
-            if g < chosen.len() && chosen[g] == i {
-                g += 1;
-                continue;
-            }
-            let left = if g == 0 { None } else { Some(chosen[g - 1]) };
-            let new = if g < chosen.len() {
-                gap_error(segs, left, i).max(gap_error(segs, Some(i), chosen[g]))
-            } else {
-                gap_error(segs, left, i).max(tail_error(segs, i))
-            };
-            let others = if g == top_at { second } else { top };
-            let e = new.max(others);
-            if e < best.0 {
-                best = (e, i, g);
-            }
+        // A candidate outside the largest gap leaves that gap's error: `e >=
+        // top`. So when a candidate inside it gets below `top`, the first
+        // best of the whole scan lies inside it, and the scan of that gap
+        // alone finds the same candidate; otherwise every candidate is
+        // scanned, in the same order.
+        let lo = if top_at == 0 {
+            0
+        } else {
+            chosen[top_at - 1] + 1
+        };
+        let hi = chosen.get(top_at).copied().unwrap_or(segs.len());
+        let mut best = if prune {
+            best_candidate(segs, chosen, lo..hi, top, top_at, second)
+        } else {
+            (f64::INFINITY, 0, 0)
+        };
+        if best.0 >= top {
+            best = best_candidate(segs, chosen, 0..segs.len(), top, top_at, second);
         }
         chosen.insert(best.2, best.1);
     }
+}
+
+/// The candidate segment of `range` (not in `chosen`) whose insertion
+/// leaves the smallest largest error, the first one in index order among
+/// equals: `(error, segment, gap)`, `(inf, 0, 0)` when the range has none.
+/// `top` is the largest gap error (of gap `top_at`), `second` the next.
+fn best_candidate(
+    segs: &[Segment],
+    chosen: &[usize],
+    range: std::ops::Range<usize>,
+    top: f64,
+    top_at: usize,
+    second: f64,
+) -> (f64, usize, usize) {
+    let mut best = (f64::INFINITY, 0usize, 0usize);
+    // Gap index of candidate i: chosen entries below i.
+    let mut g = chosen.partition_point(|&c| c < range.start);
+    for i in range {
+        if g < chosen.len() && chosen[g] == i {
+            g += 1;
+            continue;
+        }
+        let left = if g == 0 { None } else { Some(chosen[g - 1]) };
+        let new = if g < chosen.len() {
+            gap_error(segs, left, i).max(gap_error(segs, Some(i), chosen[g]))
+        } else {
+            gap_error(segs, left, i).max(tail_error(segs, i))
+        };
+        let others = if g == top_at { second } else { top };
+        let e = new.max(others);
+        if e < best.0 {
+            best = (e, i, g);
+        }
+    }
+    best
 }
 
 /// Error of gap `g` of `chosen`: `g = 0` before the first kept segment,
@@ -196,7 +237,15 @@ fn gap_error(segs: &[Segment], a: Option<usize>, c: usize) -> f64 {
     let (sa, ia) = a.map_or((0.0, 0.0), |a| (segs[a].slope, segs[a].intercept));
     let (sc, ic) = (segs[c].slope, segs[c].intercept);
     let x = ((ia - ic) / (sc - sa)).clamp(segs[lo_index].start, segs[c].start);
-    (force_at(segs, x) - (sa * x + ia).max(sc * x + ic)).max(0.0)
+    // `x` lies in [start(lo_index), start(c)] and the starts ascend, so the
+    // segment containing it is found among lo_index..=c.
+    let w = if x >= segs[lo_index].start && x <= segs[c].start {
+        let k = lo_index + segs[lo_index..=c].partition_point(|s| s.start <= x);
+        segs[k - 1].slope * x + segs[k - 1].intercept
+    } else {
+        force_at(segs, x)
+    };
+    (w - (sa * x + ia).max(sc * x + ic)).max(0.0)
 }
 
 /// Largest error beyond the last kept segment `c`: at full contact.
@@ -214,5 +263,39 @@ fn force_at(segs: &[Segment], v: f64) -> f64 {
     match segs.partition_point(|s| s.start <= v) {
         0 => 0.0,
         k => segs[k - 1].slope * v + segs[k - 1].intercept,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::tests::helical_law;
+
+    #[test]
+    fn the_pruned_greedy_is_the_full_scan() {
+        // Every phase of a helical, relieved law, both flanks, 2-6 pieces,
+        // from the forced segments `pieces_into` starts with.
+        let law = helical_law();
+        let mut ws = Workspace::default();
+        let mut compared = 0;
+        for k in 0..400 {
+            let psi = k as f64 / 400.0;
+            for flank in [Flank::Drive, Flank::Coast] {
+                law.segments_into(psi, flank, &mut ws).unwrap();
+                let segs = &ws.segments;
+                if segs.len() < 3 {
+                    continue;
+                }
+                for p in 2..=6 {
+                    let start = vec![segs.len() / 3, segs.len() - 1];
+                    let (mut a, mut b) = (start.clone(), start);
+                    let ea = greedy_scan(segs, &mut a, p, true);
+                    let eb = greedy_scan(segs, &mut b, p, false);
+                    assert_eq!((a, ea.to_bits()), (b, eb.to_bits()), "psi {psi} p {p}");
+                    compared += 1;
+                }
+            }
+        }
+        assert!(compared > 1000, "{compared}");
     }
 }

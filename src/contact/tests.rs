@@ -40,6 +40,25 @@ fn law(mesh: Mesh, face_width_mm: f64, n: u32) -> ContactLaw {
     ContactLaw::new(&stage(mesh, face_width_mm, SliceCount::Fixed(n))).unwrap()
 }
 
+/// A helical (20 deg), crowned and tip-relieved stage, 48 slices: many
+/// segments per phase (for the piece fits' tests).
+pub(crate) fn helical_law() -> ContactLaw {
+    let mut st = stage(ev_mesh(20.0), 24.0, SliceCount::Fixed(48));
+    st.flanks = [GearFlanks {
+        drive: FlankModification {
+            crowning_um: 5.0,
+            tip_relief: Some(Relief {
+                amount_um: 10.0,
+                start: ReliefStart::RollLengthMm(2.0),
+                shape: ReliefShape::Linear,
+            }),
+            ..Default::default()
+        },
+        coast: None,
+    }; 2];
+    ContactLaw::new(&st).unwrap()
+}
+
 fn settings(psi_samples: usize) -> QuasiStaticSettings {
     QuasiStaticSettings { psi_samples }
 }
