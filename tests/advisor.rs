@@ -118,9 +118,7 @@ fn recommend_in(dir: &Path, threads: &str) -> (Vec<u8>, Vec<(String, Vec<u8>)>) 
         .args([
             "recommend",
             "--ratio",
-            "2.57",
-            "--design",
-            concat!(env!("CARGO_MANIFEST_DIR"), "/designs/spur-reducer.toml"),
+            "9.03",
             "--pool",
             "1",
             "--references",
@@ -203,19 +201,28 @@ fn recommend_output_and_determinism_across_thread_counts() {
             assert!(!o[key].is_null(), "objective.{key}");
         }
     }
-    // Sets that pass their rating first, each group by vibration.
-    let v: Vec<(bool, f64)> = c
+    // The default rule (`rank_by = "pareto"`): the rating verdict first,
+    // then the Pareto layer of vibration and mass, the lighter set first
+    // within a layer.
+    let verdict = |x: &Value| {
+        ["pass", "not-converged", "not-rated", "fail"]
+            .iter()
+            .position(|w| x["rating_status"] == *w)
+            .unwrap_or_else(|| panic!("rating_status {}", x["rating_status"]))
+    };
+    let v: Vec<(usize, u64, f64)> = c
         .iter()
         .map(|x| {
             (
-                x["rating"]["pass"] == false,
-                x["vibration_m_s"].as_f64().unwrap(),
+                verdict(x),
+                x["pareto_layer"].as_u64().unwrap(),
+                x["mass_kg"].as_f64().unwrap(),
             )
         })
         .collect();
     assert!(
-        v.windows(2).all(|w| (w[0].0, w[0].1) <= (w[1].0, w[1].1)),
-        "not ranked by rating, then vibration: {v:?}"
+        v.windows(2).all(|w| w[0] <= w[1]),
+        "not ranked by verdict, Pareto layer, mass: {v:?}"
     );
     let md =
         String::from_utf8(files_a.iter().find(|f| f.0 == "rec.md").unwrap().1.clone()).unwrap();
