@@ -405,19 +405,8 @@ pub fn print_check(r: &CheckReport) -> Result<()> {
             c.skipped
         )?;
     }
-    if o.unconverged_points > 0 {
-        outln!(
-            "  warning: {} of the optimum's sweeps did not reach {} transient tolerance",
-            match o.unconverged_points {
-                1 => "1 point".to_string(),
-                n => format!("{n} points"),
-            },
-            if o.unconverged_points == 1 {
-                "its"
-            } else {
-                "their"
-            }
-        )?;
+    if let Some(w) = o.unconverged_words() {
+        outln!("  warning: {w}")?;
     }
     if !single {
         outln!(

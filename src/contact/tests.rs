@@ -540,20 +540,7 @@ fn pieces_exact_and_bounded() {
         }
     }
     // Helical, crowned: many segments; random phases.
-    let mut st = stage(ev_mesh(20.0), 24.0, SliceCount::Fixed(48));
-    st.flanks = [GearFlanks {
-        drive: FlankModification {
-            crowning_um: 5.0,
-            tip_relief: Some(Relief {
-                amount_um: 10.0,
-                start: ReliefStart::RollLengthMm(2.0),
-                shape: ReliefShape::Linear,
-            }),
-            ..Default::default()
-        },
-        coast: None,
-    }; 2];
-    let hel = ContactLaw::new(&st).unwrap();
+    let hel = helical_law();
     let w_s = hel.static_mesh_force_n(120.0).unwrap();
     let mut rng = 0x2545_f491_4f6c_dd1d_u64;
     let mut worst_ratio: f64 = 1.0;

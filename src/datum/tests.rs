@@ -235,6 +235,29 @@ fn mesh(z1: u32, z2: u32, m: f64, x1: f64, x2: f64) -> Mesh {
 
 /// Tooth counts and shifts of the comparison, including shifted pairs at
 /// the standard and at non-standard centre distances.
+/// Running-sense sigma of gear 2 (in stage 1) and of gear 3 (in stage 2)
+/// under `load`, from the geometric construction.
+fn intermediate_sigmas(s1: &Mesh, s2: &Mesh, load: LoadFlank) -> (f64, f64) {
+    match load {
+        LoadFlank::Drive => (
+            Construction::new(&s1.pinion, &s1.wheel, s1.centre_distance_mm)
+                .sigmas()
+                .1,
+            Construction::new(&s2.pinion, &s2.wheel, s2.centre_distance_mm)
+                .sigmas()
+                .0,
+        ),
+        LoadFlank::Coast => (
+            Construction::new(&s1.wheel, &s1.pinion, s1.centre_distance_mm)
+                .sigmas()
+                .0,
+            Construction::new(&s2.wheel, &s2.pinion, s2.centre_distance_mm)
+                .sigmas()
+                .1,
+        ),
+    }
+}
+
 fn test_meshes() -> Vec<Mesh> {
     [
         (17, 40, 2.0, 0.0, 0.0),
@@ -345,25 +368,7 @@ fn datum_reproduces_the_phasing_of_the_assembled_shaft() {
     for (s1, s2) in &trains {
         let (z2, z3) = (f64::from(s1.wheel.teeth), f64::from(s2.pinion.teeth));
         for case in cases {
-            // Running-sense sigma of each intermediate gear, from the construction.
-            let (sigma_1, sigma_2) = match case.load {
-                LoadFlank::Drive => (
-                    Construction::new(&s1.pinion, &s1.wheel, s1.centre_distance_mm)
-                        .sigmas()
-                        .1,
-                    Construction::new(&s2.pinion, &s2.wheel, s2.centre_distance_mm)
-                        .sigmas()
-                        .0,
-                ),
-                LoadFlank::Coast => (
-                    Construction::new(&s1.wheel, &s1.pinion, s1.centre_distance_mm)
-                        .sigmas()
-                        .0,
-                    Construction::new(&s2.wheel, &s2.pinion, s2.centre_distance_mm)
-                        .sigmas()
-                        .1,
-                ),
-            };
+            let (sigma_1, sigma_2) = intermediate_sigmas(s1, s2, case.load);
             for (lambda, phi2) in [(180.0, 0.0), (180.0, 0.137), (63.5, 0.71), (0.0, 0.3)] {
                 let d = mounting_datum(s1, s2, lambda, phi2, case, 0.01).unwrap();
                 let sign = case.rotation.sign();

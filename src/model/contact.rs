@@ -237,7 +237,7 @@ pub fn stage_pieces(
                 let d = scale(out, p);
                 let ec = law.pieces_into(psi, Flank::Coast, q, None, ws, out)?;
                 let c = scale(out, q);
-                Ok((d, c, ed.max(ec)))
+                Ok((d, c, worse(ed, ec)))
             },
         )
         .collect();
@@ -248,7 +248,7 @@ pub fn stage_pieces(
         let (d, c, e) = r?;
         drive.extend(d);
         coast.extend(c);
-        err = if e > err { e } else { err };
+        err = worse(err, e);
     }
     Ok(StagePieces {
         grid,
@@ -328,16 +328,28 @@ fn stage_max_error(
                 let psi = k as f64 / grid as f64;
                 let ed = law.pieces_into(psi, Flank::Drive, p, Some(w_s_n), ws, out)?;
                 let ec = law.pieces_into(psi, Flank::Coast, q, None, ws, out)?;
-                Ok(ed.max(ec))
+                Ok(worse(ed, ec))
             },
         )
         .collect();
     let mut err: f64 = 0.0;
     for e in errors {
-        let e = e?;
-        err = if e > err { e } else { err };
+        err = worse(err, e?);
     }
     Ok(err / (k_m * b_n))
+}
+
+/// The larger of two fit errors, N; a NaN error counts as infinite (so it
+/// cannot pass [`PIECE_TOL`] or serve as an exact table), where `f64::max`
+/// would drop it.
+fn worse(err: f64, e: f64) -> f64 {
+    if err.is_nan() || e.is_nan() {
+        f64::INFINITY
+    } else if e > err {
+        e
+    } else {
+        err
+    }
 }
 
 /// Piece laws kept by [`shared_piece_law`] (a 4 + 2 law of both stages is
@@ -403,4 +415,19 @@ pub fn shared_piece_law(
     }
     kept.push((key, law.clone()));
     Ok(law)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::worse;
+
+    #[test]
+    fn a_nan_fit_error_is_never_within_tolerance() {
+        assert_eq!(worse(0.0, 2.0), 2.0);
+        assert_eq!(worse(3.0, 2.0), 3.0);
+        assert_eq!(worse(1.0, f64::NAN), f64::INFINITY);
+        assert_eq!(worse(f64::NAN, 1.0), f64::INFINITY);
+        // Later finite errors do not hide it.
+        assert_eq!(worse(worse(0.0, f64::NAN), 5.0), f64::INFINITY);
+    }
 }

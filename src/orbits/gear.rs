@@ -126,21 +126,26 @@ impl GearFlow {
         };
         let table = match (cache, &train.law) {
             // The smooth law's rows hold the speed (`e Omega^2`): no reuse.
+            // The lock is not held while building (flows of one family may
+            // be built in parallel).
             (Some(cache), Some(law)) => {
                 let loads = [train.params.f1.to_bits(), train.params.f2.to_bits()];
-                let mut slot = cache.lock().unwrap_or_else(|e| e.into_inner());
-                match &*slot {
-                    Some(c) if Arc::ptr_eq(&c.law, law) && c.loads == loads => c.table.clone(),
-                    _ => {
-                        let table = build();
-                        *slot = Some(CachedTable {
-                            law: law.clone(),
-                            loads,
-                            table: table.clone(),
-                        });
-                        table
+                let lock = || cache.lock().unwrap_or_else(|e| e.into_inner());
+                let kept = match &*lock() {
+                    Some(c) if Arc::ptr_eq(&c.law, law) && c.loads == loads => {
+                        Some(c.table.clone())
                     }
-                }
+                    _ => None,
+                };
+                kept.unwrap_or_else(|| {
+                    let table = build();
+                    *lock() = Some(CachedTable {
+                        law: law.clone(),
+                        loads,
+                        table: table.clone(),
+                    });
+                    table
+                })
             }
             _ => build(),
         };

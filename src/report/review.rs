@@ -116,26 +116,24 @@ pub fn inputs_section(
                 .as_ref()
                 .expect("physical designs have scales");
             for (s, r) in st.iter().enumerate() {
-                if p.gears.helix_angle_deg[s] > 0.0 {
-                    let _ = writeln!(
-                        md,
-                        "| stage {}: normal module m_n, helix angle beta, face width, centre distance | {} mm, {} deg, {} mm, {} mm |",
-                        s + 1,
-                        f(p.gears.module_mm[s], 3),
-                        f(p.gears.helix_angle_deg[s], 2),
-                        f(p.gears.face_width_mm[s], 2),
-                        f(r.centre_distance_mm, 2)
-                    );
+                // A helical stage: the normal module and the helix angle.
+                let beta = p.gears.helix_angle_deg[s];
+                let (module, helix) = if beta > 0.0 {
+                    (
+                        "normal module m_n, helix angle beta",
+                        format!(", {} deg", f(beta, 2)),
+                    )
                 } else {
-                    let _ = writeln!(
-                        md,
-                        "| stage {}: module, face width, centre distance | {} mm, {} mm, {} mm |",
-                        s + 1,
-                        f(p.gears.module_mm[s], 3),
-                        f(p.gears.face_width_mm[s], 2),
-                        f(r.centre_distance_mm, 2)
-                    );
-                }
+                    ("module", String::new())
+                };
+                let _ = writeln!(
+                    md,
+                    "| stage {}: {module}, face width, centre distance | {} mm{helix}, {} mm, {} mm |",
+                    s + 1,
+                    f(p.gears.module_mm[s], 3),
+                    f(p.gears.face_width_mm[s], 2),
+                    f(r.centre_distance_mm, 2)
+                );
                 let _ = writeln!(
                     md,
                     "| stage {}: contact ratio; mean mesh stiffness (potential energy / ISO 6336-1) | {}; {:.3e} / {:.3e} N/m |",
@@ -535,22 +533,8 @@ fn convergence_section(check: &CheckReport) -> String {
             Some(_) => ", plus the stiffness change",
             None => "",
         },
-        if o.unconverged_points > 0 {
-            format!(
-                " **{} of the optimum's sweeps did not reach {} transient tolerance.**",
-                match o.unconverged_points {
-                    1 => "1 point".to_string(),
-                    n => format!("{n} points"),
-                },
-                if o.unconverged_points == 1 {
-                    "its"
-                } else {
-                    "their"
-                }
-            )
-        } else {
-            String::new()
-        }
+        o.unconverged_words()
+            .map_or(String::new(), |w| format!(" **{w}.**"))
     );
     if let Some(c) = o.steady_states {
         let _ = writeln!(

@@ -319,24 +319,7 @@ fn helical_datum_reproduces_the_phasing_of_the_assembled_shaft() {
         let (z2, z3) = (f64::from(s1.wheel.teeth), f64::from(s2.pinion.teeth));
         let b = [20.0, 24.0];
         for case in all_cases() {
-            let (sigma_1, sigma_2) = match case.load {
-                LoadFlank::Drive => (
-                    Construction::new(&s1.pinion, &s1.wheel, s1.centre_distance_mm)
-                        .sigmas()
-                        .1,
-                    Construction::new(&s2.pinion, &s2.wheel, s2.centre_distance_mm)
-                        .sigmas()
-                        .0,
-                ),
-                LoadFlank::Coast => (
-                    Construction::new(&s1.wheel, &s1.pinion, s1.centre_distance_mm)
-                        .sigmas()
-                        .0,
-                    Construction::new(&s2.wheel, &s2.pinion, s2.centre_distance_mm)
-                        .sigmas()
-                        .1,
-                ),
-            };
+            let (sigma_1, sigma_2) = intermediate_sigmas(&s1, &s2, case.load);
             for planes in plane_sets(b) {
                 let (y2, y3) = (planes.gear2.offset_mm(), planes.gear3.offset_mm());
                 for (lambda, phi2) in [(180.0, 0.0), (180.0, 0.137), (63.5, 0.71)] {

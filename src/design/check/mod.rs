@@ -127,6 +127,22 @@ pub struct ObjectiveSummary {
     pub definition: BandObjective,
 }
 
+impl ObjectiveSummary {
+    /// "2 points of the optimum's sweeps did not reach their transient
+    /// tolerance" (`None` when every point did).
+    pub fn unconverged_words(&self) -> Option<String> {
+        match self.unconverged_points {
+            0 => None,
+            1 => {
+                Some("1 point of the optimum's sweeps did not reach its transient tolerance".into())
+            }
+            n => Some(format!(
+                "{n} points of the optimum's sweeps did not reach their transient tolerance"
+            )),
+        }
+    }
+}
+
 /// Where the run-up and run-down branches differ (coexisting solutions).
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Hysteresis {
