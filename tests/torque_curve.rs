@@ -395,17 +395,20 @@ fn inexact_tables_are_refitted_at_each_torque() {
     );
     let w = omegas(&t, &[15500.0])[0];
     let torque = t.input_torque_nm_at(w).unwrap();
+    // The band's rungs were fitted with the train; this speed's among them.
+    let kept = load.cached_refits();
+    assert!(kept >= 1, "{kept}");
     let started = std::time::Instant::now();
     let at = t.at_omega1(w).unwrap().into_owned();
     let refit_s = started.elapsed().as_secs_f64();
-    assert_eq!(load.cached_refits(), 1);
+    assert_eq!(load.cached_refits(), kept);
     // Again at that speed: from the cache.
     let again = t.at_omega1(w).unwrap();
     assert!(std::sync::Arc::ptr_eq(
         again.law.as_ref().unwrap(),
         at.law.as_ref().unwrap()
     ));
-    assert_eq!(load.cached_refits(), 1);
+    assert_eq!(load.cached_refits(), kept);
 
     // The refitted table is the table of the constant-torque design at the
     // ladder's rung at or below the torque (same laws: the slice counts
@@ -440,7 +443,7 @@ fn inexact_tables_are_refitted_at_each_torque() {
     let t2 = t.input_torque_nm_at(w2).unwrap();
     if t2 >= rung {
         let _ = t.at_omega1(w2).unwrap();
-        assert_eq!(load.cached_refits(), 1, "torque {t2} on rung {rung}");
+        assert_eq!(load.cached_refits(), kept, "torque {t2} on rung {rung}");
     }
 
     // Why refit: the design table's largest error, the bound of its error
@@ -480,7 +483,7 @@ fn inexact_tables_are_refitted_at_each_torque() {
     println!(
         "helical fixture at {torque:.2} N m (design 120 N m): static-point force error of the \
          design table {:.3} %, of the refit {:.1e} %; largest table errors (design, refit, units \
-         k_m b_n) {widest:?}; refit {refit_s:.3} s",
+         k_m b_n) {widest:?}; table taken in {refit_s:.3} s",
         100.0 * reused,
         100.0 * refit
     );
@@ -572,4 +575,43 @@ fn trains_of_one_design_share_their_laws_and_the_precheck_keeps_the_choice() {
         };
         assert_eq!(fresh.kind(), want, "torque {t} N m");
     }
+}
+
+#[test]
+fn a_ladder_fits_the_laws_of_one_by_one_and_the_band_finds_its_tables_fitted() {
+    use gearopt::model::build::design_laws;
+    use gearopt::model::contact::piece_ladder;
+    let d = design("tests/fixtures/torque-curve-helical.toml");
+    let DesignForm::Physical(p) = &d.form else {
+        panic!("physical fixture")
+    };
+    let train = train_from_design(&d).unwrap();
+    let stages = physical_stages(d.teeth, p).unwrap();
+    let laws = design_laws(d.teeth, p, &stages).unwrap();
+    let sc = train.physical.as_ref().unwrap();
+    let k_m = [stages[0].curve.mean_n_per_m, stages[1].curve.mean_n_per_m];
+    let td = train.torque.as_ref().unwrap().design_torque_nm;
+    // Torques from 20 x the design's down to a fifth (both kernels, checked
+    // below), fitted together and one by one.
+    let torques = [td * 20.0, td * 4.0, td, td / 1.25, td / 2.0, td / 5.0];
+    let w_s: Vec<[f64; 2]> = torques.iter().map(|&t| forces(&train, t)).collect();
+    let ladder = piece_ladder(d.teeth, &laws, k_m, sc.b_n_m, &w_s).unwrap();
+    let mut kinds = Vec::new();
+    for (w, law) in w_s.iter().zip(&ladder) {
+        let one = piece_law(d.teeth, &laws, k_m, sc.b_n_m, *w).unwrap();
+        assert_eq!(&one, law, "static forces {w:?} N");
+        kinds.push(law.kind());
+    }
+    kinds.dedup();
+    assert!(kinds.len() > 1, "both kernels among the torques: {kinds:?}");
+    // The train fitted its band's rungs when it was built: no speed of the
+    // band refits.
+    let load = train.torque.as_ref().unwrap();
+    let kept = load.cached_refits();
+    assert!(kept >= 2, "{kept} rungs kept");
+    let rpm: Vec<f64> = (0..=70).map(|i| 2000.0 + 200.0 * i as f64).collect();
+    for w in omegas(&train, &rpm) {
+        train.at_omega1(w).unwrap();
+    }
+    assert_eq!(load.cached_refits(), kept, "a band speed refitted");
 }

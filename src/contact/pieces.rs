@@ -74,48 +74,41 @@ impl ContactLaw {
         ws: &mut Workspace,
         out: &mut Vec<Piece>,
     ) -> Result<f64> {
-        if p == 0 {
-            return Err(Error::invalid("p", p, "an integer >= 1"));
-        }
-        if let Some(w) = static_force_n
-            && !(w.is_finite() && w * flank.sign() >= 0.0)
-        {
-            let side = match flank {
-                Flank::Drive => ">= 0 on the drive flank",
-                Flank::Coast => "<= 0 on the coast flank",
-            };
+        check_request(flank, p, static_force_n)?;
+        self.segments_into(psi, flank, ws)?;
+        Ok(select(ws, flank, p, static_force_n, out))
+    }
+
+    /// [`ContactLaw::pieces_into`] for several requests `(p, static force
+    /// N)` of one phase and flank, sorting the contacts once: `outs[i]` and
+    /// `errors[i]` are what `pieces_into` gives for `requests[i]`, bit for
+    /// bit (the same segments, the same selection). For the piece tables of
+    /// several torques (rungs) of one law. `outs` and `errors` must be as
+    /// long as `requests`.
+    pub fn pieces_many_into(
+        &self,
+        psi: f64,
+        flank: Flank,
+        requests: &[(usize, Option<f64>)],
+        ws: &mut Workspace,
+        outs: &mut [Vec<Piece>],
+        errors: &mut [f64],
+    ) -> Result<()> {
+        if outs.len() != requests.len() || errors.len() != requests.len() {
             return Err(Error::invalid(
-                "static_force_n",
-                w,
-                format!("a finite force (N), {side}"),
+                "outs, errors",
+                format!("{} / {}", outs.len(), errors.len()),
+                format!("one per request ({})", requests.len()),
             ));
         }
+        for &(p, w) in requests {
+            check_request(flank, p, w)?;
+        }
         self.segments_into(psi, flank, ws)?;
-        let segs = &ws.segments;
-        let chosen = &mut ws.chosen;
-        let m = segs.len();
-        chosen.clear();
-        let error = if m <= p {
-            chosen.extend(0..m);
-            0.0
-        } else {
-            let full = m - 1;
-            match static_force_n.map(|w| static_point(segs, w.abs()).0) {
-                Some(s) if p == 1 => chosen.push(s),
-                Some(s) if s != full => chosen.extend([s, full]),
-                _ => chosen.push(full),
-            }
-            greedy(segs, chosen, p)
-        };
-        out.clear();
-        out.extend(chosen.iter().map(|&i| {
-            let s = &segs[i];
-            Piece {
-                slope_n_per_m: s.slope,
-                intercept_n: flank.sign() * s.intercept,
-            }
-        }));
-        Ok(error)
+        for ((&(p, w), out), e) in requests.iter().zip(outs).zip(errors) {
+            *e = select(ws, flank, p, w, out);
+        }
+        Ok(())
     }
 
     /// [`ContactLaw::pieces_into`] with fresh buffers: `(pieces, largest
@@ -131,6 +124,63 @@ impl ContactLaw {
         let e = self.pieces_into(psi, flank, p, static_force_n, &mut ws, &mut out)?;
         Ok((out, e))
     }
+}
+
+/// The input checks of [`ContactLaw::pieces_into`].
+fn check_request(flank: Flank, p: usize, static_force_n: Option<f64>) -> Result<()> {
+    if p == 0 {
+        return Err(Error::invalid("p", p, "an integer >= 1"));
+    }
+    if let Some(w) = static_force_n
+        && !(w.is_finite() && w * flank.sign() >= 0.0)
+    {
+        let side = match flank {
+            Flank::Drive => ">= 0 on the drive flank",
+            Flank::Coast => "<= 0 on the coast flank",
+        };
+        return Err(Error::invalid(
+            "static_force_n",
+            w,
+            format!("a finite force (N), {side}"),
+        ));
+    }
+    Ok(())
+}
+
+/// The pieces of [`ContactLaw::pieces_into`] from the segments already in
+/// `ws` (module docs), into `out`; returns the largest error, N.
+fn select(
+    ws: &mut Workspace,
+    flank: Flank,
+    p: usize,
+    static_force_n: Option<f64>,
+    out: &mut Vec<Piece>,
+) -> f64 {
+    let segs = &ws.segments;
+    let chosen = &mut ws.chosen;
+    let m = segs.len();
+    chosen.clear();
+    let error = if m <= p {
+        chosen.extend(0..m);
+        0.0
+    } else {
+        let full = m - 1;
+        match static_force_n.map(|w| static_point(segs, w.abs()).0) {
+            Some(s) if p == 1 => chosen.push(s),
+            Some(s) if s != full => chosen.extend([s, full]),
+            _ => chosen.push(full),
+        }
+        greedy(segs, chosen, p)
+    };
+    out.clear();
+    out.extend(chosen.iter().map(|&i| {
+        let s = &segs[i];
+        Piece {
+            slope_n_per_m: s.slope,
+            intercept_n: flank.sign() * s.intercept,
+        }
+    }));
+    error
 }
 
 /// Adds segments to the sorted `chosen` (non-empty) greedily until `p` are

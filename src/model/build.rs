@@ -531,6 +531,14 @@ pub fn train_from_design(design: &Design) -> Result<GearTrain> {
                     table,
                 ))
             });
+            // The tables of the torques the band runs at, fitted together
+            // (module docs of `super::torque`).
+            if let Some(load) = &torque {
+                let t = design.operating.torque_points_in_band();
+                let lo = t.iter().map(|&(_, t)| t).fold(f64::INFINITY, f64::min);
+                let hi = t.iter().map(|&(_, t)| t).fold(0.0, f64::max);
+                load.prefit(lo, hi)?;
+            }
             Ok(GearTrain {
                 name: design.name.clone(),
                 teeth: design.teeth,

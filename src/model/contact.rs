@@ -304,6 +304,249 @@ pub fn piece_law(
     })
 }
 
+/// [`piece_law`] at several static force pairs `w_s` (N) of one design's
+/// laws (the rungs of a torque ladder, [`super::torque`]): each law is
+/// the one `piece_law` fits at its `w_s`, bit for bit (the tests compare),
+/// but every phase's contacts are sorted once for all of them and the
+/// coast pieces, which do not depend on the static force, are fitted once
+/// per piece count.
+pub fn piece_ladder(
+    teeth: [u32; 4],
+    laws: &[ContactLaw; 2],
+    k_m: [f64; 2],
+    b_n: f64,
+    w_s: &[[f64; 2]],
+) -> Result<Vec<PieceLaw>> {
+    let n = w_s.len();
+    let within = |s: usize, r: usize, max_error: f64| {
+        max_error * k_m[s] * b_n <= PIECE_TOL * w_s[r][s].abs()
+    };
+    let stage_forces =
+        |s: usize, rungs: &[usize]| -> Vec<f64> { rungs.iter().map(|&r| w_s[r][s]).collect() };
+    let all: Vec<usize> = (0..n).collect();
+    let mut narrow_fails = vec![false; n];
+    for s in 0..2 {
+        let errors = stage_max_errors(
+            &laws[s],
+            law_grid(teeth, s),
+            &stage_forces(s, &all),
+            k_m[s],
+            b_n,
+        )?;
+        for (r, e) in errors.into_iter().enumerate() {
+            narrow_fails[r] |= !within(s, r, e);
+        }
+    }
+    let widths: Vec<[usize; 2]> = narrow_fails
+        .iter()
+        .map(|&f| if f { [4, 2] } else { [2, 1] })
+        .collect();
+    let fit = |s: usize| {
+        stage_pieces_many(
+            &laws[s],
+            law_grid(teeth, s),
+            &widths,
+            &stage_forces(s, &all),
+            k_m[s],
+            b_n,
+        )
+    };
+    let (mut s0, mut s1) = (fit(0)?, fit(1)?);
+    // A 2 + 1 fit the pre-check passed but the whole grid does not: 4 + 2.
+    let redo: Vec<usize> = (0..n)
+        .filter(|&r| {
+            widths[r] == [2, 1] && !(within(0, r, s0[r].max_error) && within(1, r, s1[r].max_error))
+        })
+        .collect();
+    if !redo.is_empty() {
+        let wide = vec![[4, 2]; redo.len()];
+        for (s, fits) in [&mut s0, &mut s1].into_iter().enumerate() {
+            let refit = stage_pieces_many(
+                &laws[s],
+                law_grid(teeth, s),
+                &wide,
+                &stage_forces(s, &redo),
+                k_m[s],
+                b_n,
+            )?;
+            for (&r, f) in redo.iter().zip(refit) {
+                fits[r] = f;
+            }
+        }
+    }
+    Ok(s0
+        .into_iter()
+        .zip(s1)
+        .map(|(a, b)| PieceLaw {
+            stages: [a, b],
+            slices: [laws[0].n_slices(), laws[1].n_slices()],
+        })
+        .collect())
+}
+
+/// Buffers of one worker of [`many_rows`].
+#[derive(Default)]
+struct ManyScratch {
+    ws: Workspace,
+    drive: Vec<(usize, Option<f64>)>,
+    coast: Vec<(usize, Option<f64>)>,
+    drive_out: Vec<Vec<Piece>>,
+    coast_out: Vec<Vec<Piece>>,
+    drive_err: Vec<f64>,
+    coast_err: Vec<f64>,
+}
+
+/// The fits of one phase for every rung `r` (`widths[r] = [p, q]`, the
+/// drive flank keeping the segment of `w_s_n[r]`): what [`stage_pieces`]
+/// fits there, left in `sc` (drive fit `r` in `drive_out[r]`, the coast fit
+/// of rung `r` at the index of its `q` in `sc.coast`).
+fn many_fits(
+    law: &ContactLaw,
+    psi: f64,
+    widths: &[[usize; 2]],
+    w_s_n: &[f64],
+    sc: &mut ManyScratch,
+) -> Result<()> {
+    let n = widths.len();
+    sc.drive.clear();
+    sc.drive
+        .extend(widths.iter().zip(w_s_n).map(|(w, &f)| (w[0], Some(f))));
+    sc.coast.clear();
+    for w in widths {
+        if !sc.coast.iter().any(|c| c.0 == w[1]) {
+            sc.coast.push((w[1], None));
+        }
+    }
+    sc.drive_out.resize_with(n, Vec::new);
+    sc.drive_err.resize(n, 0.0);
+    let m = sc.coast.len();
+    sc.coast_out.resize_with(m, Vec::new);
+    sc.coast_err.resize(m, 0.0);
+    law.pieces_many_into(
+        psi,
+        Flank::Drive,
+        &sc.drive,
+        &mut sc.ws,
+        &mut sc.drive_out[..n],
+        &mut sc.drive_err[..n],
+    )?;
+    law.pieces_many_into(
+        psi,
+        Flank::Coast,
+        &sc.coast,
+        &mut sc.ws,
+        &mut sc.coast_out[..m],
+        &mut sc.coast_err[..m],
+    )?;
+    Ok(())
+}
+
+/// The index in `sc.coast` of coast piece count `q`.
+fn coast_index(sc: &ManyScratch, q: usize) -> usize {
+    sc.coast
+        .iter()
+        .position(|c| c.0 == q)
+        .expect("every rung's coast count was fitted")
+}
+
+/// [`stage_pieces`] of every rung `r` (`widths[r]`, static force
+/// `w_s_n[r]`, N) in one pass over the grid.
+fn stage_pieces_many(
+    law: &ContactLaw,
+    grid: usize,
+    widths: &[[usize; 2]],
+    w_s_n: &[f64],
+    k_m: f64,
+    b_n: f64,
+) -> Result<Vec<StagePieces>> {
+    let scale = |v: &[Piece], n: usize| -> Vec<[f64; 2]> {
+        (0..n)
+            .map(|i| {
+                let pc = v[i.min(v.len() - 1)];
+                [pc.slope_n_per_m / k_m, pc.intercept_n / (k_m * b_n)]
+            })
+            .collect()
+    };
+    let rows: Vec<Result<Vec<PhaseRow>>> = (0..grid)
+        .into_par_iter()
+        .map_init(ManyScratch::default, |sc, k| {
+            many_fits(law, k as f64 / grid as f64, widths, w_s_n, sc)?;
+            Ok(widths
+                .iter()
+                .enumerate()
+                .map(|(r, &[p, q])| {
+                    let c = coast_index(sc, q);
+                    (
+                        scale(&sc.drive_out[r], p),
+                        scale(&sc.coast_out[c], q),
+                        worse(sc.drive_err[r], sc.coast_err[c]),
+                    )
+                })
+                .collect())
+        })
+        .collect();
+    let mut out: Vec<PhaseRow> = widths
+        .iter()
+        .map(|&[p, q]| {
+            (
+                Vec::with_capacity(grid * p),
+                Vec::with_capacity(grid * q),
+                0.0,
+            )
+        })
+        .collect();
+    for row in rows {
+        for (o, (d, c, e)) in out.iter_mut().zip(row?) {
+            o.0.extend(d);
+            o.1.extend(c);
+            o.2 = worse(o.2, e);
+        }
+    }
+    Ok(out
+        .into_iter()
+        .zip(widths)
+        .map(|((drive, coast, err), &[p, q])| StagePieces {
+            grid,
+            drive_count: p,
+            coast_count: q,
+            drive,
+            coast,
+            max_error: err / (k_m * b_n),
+        })
+        .collect())
+}
+
+/// [`stage_max_error`] of the 2 + 1 fit at every static force of `w_s_n`
+/// (N), sorting each phase's contacts once.
+fn stage_max_errors(
+    law: &ContactLaw,
+    grid: usize,
+    w_s_n: &[f64],
+    k_m: f64,
+    b_n: f64,
+) -> Result<Vec<f64>> {
+    let widths = vec![[2, 1]; w_s_n.len()];
+    let errors: Vec<Result<Vec<f64>>> = (0..grid)
+        .step_by(PRECHECK_STRIDE)
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map_init(ManyScratch::default, |sc, k| {
+            many_fits(law, k as f64 / grid as f64, &widths, w_s_n, sc)?;
+            let c = coast_index(sc, 1);
+            Ok((0..widths.len())
+                .map(|r| worse(sc.drive_err[r], sc.coast_err[c]))
+                .collect())
+        })
+        .collect();
+    let mut err = vec![0.0; w_s_n.len()];
+    for e in errors {
+        for (a, b) in err.iter_mut().zip(e?) {
+            *a = worse(*a, b);
+        }
+    }
+    Ok(err.into_iter().map(|e| e / (k_m * b_n)).collect())
+}
+
 /// Every how many grid phases the 2 + 1 pre-check of [`piece_law`] fits.
 pub const PRECHECK_STRIDE: usize = 64;
 
@@ -383,18 +626,7 @@ pub fn shared_piece_law(
     b_n: f64,
     w_s: [f64; 2],
 ) -> Result<std::sync::Arc<PieceLaw>> {
-    let key = LawKey {
-        teeth,
-        stages: [laws[0].stage().clone(), laws[1].stage().clone()],
-        slices: [laws[0].n_slices(), laws[1].n_slices()],
-        scales: [
-            k_m[0].to_bits(),
-            k_m[1].to_bits(),
-            b_n.to_bits(),
-            w_s[0].to_bits(),
-            w_s[1].to_bits(),
-        ],
-    };
+    let key = law_key(teeth, laws, k_m, b_n, w_s);
     let lock = || SHARED.lock().unwrap_or_else(|e| e.into_inner());
     {
         let mut kept = lock();
@@ -415,6 +647,73 @@ pub fn shared_piece_law(
     }
     kept.push((key, law.clone()));
     Ok(law)
+}
+
+/// The cache key of a law.
+fn law_key(
+    teeth: [u32; 4],
+    laws: &[ContactLaw; 2],
+    k_m: [f64; 2],
+    b_n: f64,
+    w_s: [f64; 2],
+) -> LawKey {
+    LawKey {
+        teeth,
+        stages: [laws[0].stage().clone(), laws[1].stage().clone()],
+        slices: [laws[0].n_slices(), laws[1].n_slices()],
+        scales: [
+            k_m[0].to_bits(),
+            k_m[1].to_bits(),
+            b_n.to_bits(),
+            w_s[0].to_bits(),
+            w_s[1].to_bits(),
+        ],
+    }
+}
+
+/// [`shared_piece_law`] at several static force pairs: the laws kept are
+/// taken, the others fitted together by [`piece_ladder`] (the same tables
+/// as one by one) and kept.
+pub fn shared_piece_ladder(
+    teeth: [u32; 4],
+    laws: &[ContactLaw; 2],
+    k_m: [f64; 2],
+    b_n: f64,
+    w_s: &[[f64; 2]],
+) -> Result<Vec<std::sync::Arc<PieceLaw>>> {
+    let lock = || SHARED.lock().unwrap_or_else(|e| e.into_inner());
+    let keys: Vec<LawKey> = w_s
+        .iter()
+        .map(|&w| law_key(teeth, laws, k_m, b_n, w))
+        .collect();
+    let mut found: Vec<Option<std::sync::Arc<PieceLaw>>> = {
+        let kept = lock();
+        keys.iter()
+            .map(|key| kept.iter().find(|(k, _)| k == key).map(|(_, l)| l.clone()))
+            .collect()
+    };
+    let missing: Vec<usize> = (0..w_s.len()).filter(|&i| found[i].is_none()).collect();
+    if !missing.is_empty() {
+        let forces: Vec<[f64; 2]> = missing.iter().map(|&i| w_s[i]).collect();
+        let fitted = piece_ladder(teeth, laws, k_m, b_n, &forces)?;
+        let mut kept = lock();
+        for (&i, law) in missing.iter().zip(fitted) {
+            let law = std::sync::Arc::new(law);
+            if let Some(j) = kept.iter().position(|(k, _)| *k == keys[i]) {
+                found[i] = Some(kept[j].1.clone());
+                continue;
+            }
+            if kept.len() >= SHARED_LAWS {
+                kept.remove(0);
+            }
+            kept.push((law_key(teeth, laws, k_m, b_n, w_s[i]), law.clone()));
+            found[i] = Some(law);
+        }
+    }
+    Ok(found
+        .into_iter()
+        .map(|l| l.expect("every law found or fitted"))
+        .collect())
 }
 
 #[cfg(test)]

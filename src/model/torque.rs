@@ -36,7 +36,7 @@
 //! itself ([`std::borrow::Cow::Borrowed`]) and no work is added per step.
 
 use super::GearTrain;
-use super::contact::{PIECE_TOL, shared_piece_law};
+use super::contact::{PIECE_TOL, shared_piece_ladder, shared_piece_law};
 use super::pieces::PieceLaw;
 use crate::contact::ContactLaw;
 use crate::error::{Error, Result};
@@ -148,6 +148,71 @@ impl TorqueLoad {
             .map_or(0, |r| r.cache.lock().map_or(0, |c| c.len()))
     }
 
+    /// Fits the tables of every rung that a torque from `t_min_nm` to
+    /// `t_max_nm` (N m) would be refitted at ([`TorqueLoad::law_at`]) and
+    /// that is not kept yet, together ([`shared_piece_ladder`]: each
+    /// phase's contacts sorted once for every rung, the same tables as one
+    /// by one), and keeps them. A train calls it once for its band, so the
+    /// speeds of a sweep find their tables instead of fitting them as they
+    /// come (two threads at once fitting the same one). Nothing to do
+    /// without refits or where the design's table covers the range.
+    ///
+    /// # Errors
+    /// A fit that fails (it cannot for a train that was built).
+    pub fn prefit(&self, t_min_nm: f64, t_max_nm: f64) -> Result<()> {
+        let Some(r) = &self.refit else {
+            return Ok(());
+        };
+        let td = self.design_torque_nm;
+        if !(t_min_nm.is_finite() && t_min_nm > 0.0 && t_max_nm >= t_min_nm) {
+            return Ok(());
+        }
+        let covers = |t: f64| {
+            (0..2).all(|s| {
+                r.design.stages[s].max_error * r.k_m[s] * r.b_n
+                    <= PIECE_TOL * (r.w_design[s] * (t / td)).abs()
+            })
+        };
+        let (k_lo, k_hi) = (
+            rung_index(td, t_max_nm.min(td)).max(1.0),
+            rung_index(td, t_min_nm),
+        );
+        let mut rungs = Vec::new();
+        let mut k = k_lo;
+        while k <= k_hi {
+            let rung = td / REFIT_RATIO.powf(k);
+            // The lowest torque of the range this rung serves.
+            if !covers(rung.max(t_min_nm)) {
+                rungs.push(rung);
+            }
+            k += 1.0;
+        }
+        let poisoned = || Error::invalid("torque curve", "a refit cache", "not poisoned");
+        {
+            let cache = r.cache.lock().map_err(|_| poisoned())?;
+            rungs.retain(|t| !cache.iter().any(|(k, _)| *k == t.to_bits()));
+        }
+        if rungs.is_empty() {
+            return Ok(());
+        }
+        let forces: Vec<[f64; 2]> = rungs
+            .iter()
+            .map(|&t| r.w_design.map(|w| w * (t / td)))
+            .collect();
+        let laws = shared_piece_ladder(r.teeth, &r.laws, r.k_m, r.b_n, &forces)?;
+        let mut cache = r.cache.lock().map_err(|_| poisoned())?;
+        for (t, law) in rungs.iter().zip(laws) {
+            if cache.iter().any(|(k, _)| *k == t.to_bits()) {
+                continue;
+            }
+            if cache.len() >= REFIT_CACHE {
+                cache.remove(0);
+            }
+            cache.push((t.to_bits(), law));
+        }
+        Ok(())
+    }
+
     /// The piece table at static mesh forces `w_s` (N) of torque
     /// `torque_nm`: from the cache or refitted. The lock is not held while
     /// fitting (the fit runs on rayon, whose workers may come back here):
@@ -167,10 +232,7 @@ impl TorqueLoad {
         // fit's tolerance of the rung's static force, is within that
         // fraction of this torque's larger force.
         let td = self.design_torque_nm;
-        let k = ((td / torque_nm).ln() / REFIT_RATIO.ln() - 1e-9)
-            .ceil()
-            .max(0.0);
-        let rung = (td / REFIT_RATIO.powf(k)).min(torque_nm);
+        let rung = (td / REFIT_RATIO.powf(rung_index(td, torque_nm))).min(torque_nm);
         let w_s = if rung == torque_nm {
             w_s
         } else {
@@ -199,6 +261,14 @@ impl TorqueLoad {
         cache.push((key, law.clone()));
         Ok(Some(law))
     }
+}
+
+/// Index `k` of the rung `T_d / REFIT_RATIO^k` that torque `t_nm` is
+/// refitted at (module docs): the largest rung at or below it.
+fn rung_index(td_nm: f64, t_nm: f64) -> f64 {
+    ((td_nm / t_nm).ln() / REFIT_RATIO.ln() - 1e-9)
+        .ceil()
+        .max(0.0)
 }
 
 impl GearTrain {
