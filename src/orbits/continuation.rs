@@ -163,6 +163,10 @@ pub struct Branch<const N: usize> {
     pub state_steps: u64,
 }
 
+/// Largest ratio of successive relative mismatches a chord iteration of
+/// the corrector may reach; a slower one switches to Newton's method.
+pub const CHORD_CONTRACTION: f64 = 0.1;
+
 /// A converged point of the extended system, with what the next step needs.
 #[derive(Clone)]
 struct Node<const N: usize> {
@@ -170,7 +174,14 @@ struct Node<const N: usize> {
     p: f64,
     eval: Eval<N>,
     tangent: DVector<f64>,
+    /// Corrector iterations for the step control: Newton steps, plus
+    /// chord steps counted two for one (a chord step reduces the mismatch
+    /// by at least [`CHORD_CONTRACTION`], a Newton step near the branch by
+    /// about its square).
     iterations: usize,
+    /// The extended Jacobian `[G_X G_p]` at the point (`None` where it was
+    /// not computed): the next corrector's chord.
+    jac: Option<DMatrix<f64>>,
 }
 
 struct Runner<'a, const N: usize, Fam: Family<N>> {
@@ -290,18 +301,49 @@ impl<const N: usize, Fam: Family<N>> Runner<'_, N, Fam> {
 
     /// Newton on `G = 0, <row, x> = value` from `guess`; the tangent of the
     /// result is oriented by `reference`. `None` when the corrector fails,
-    /// an error from [`Runner::linearise`].
+    /// an error from [`Runner::linearise`]. With `chord` (the previous
+    /// point's `[G_X G_p]`) the first iterations are chord steps, one
+    /// integration of the state each instead of the variational equations
+    /// and two parameter neighbours (about a fifth of the cost); the
+    /// accepted point is always linearised itself (its tangent,
+    /// multipliers and the next chord), to the same tolerance.
     fn correct(
         &mut self,
         guess: DVector<f64>,
         row: &DVector<f64>,
         value: f64,
         reference: &DVector<f64>,
+        chord: Option<&DMatrix<f64>>,
     ) -> crate::Result<Option<Node<N>>> {
         let mut x = guess;
-        let n = x.len() - 1;
+        let mut chord = chord.filter(|j| j.ncols() == x.len()).cloned();
+        let mut last = f64::INFINITY;
+        let mut chord_steps = 0;
         for it in 0..=self.settings.max_corrector_iter {
             let (xs, p) = Self::from_vector(&x);
+            // Chord iterations (the previous point's Jacobian, one state
+            // integration each) while they contract by CHORD_CONTRACTION
+            // per step; the variational linearisation where it converged
+            // (for its tangent and multipliers) or where the chord is slow.
+            if let Some(j) = &chord {
+                let Some(e) = self.mismatch(&xs, p)? else {
+                    return Ok(None);
+                };
+                if e.rel <= self.settings.shooting.tol || e.rel > CHORD_CONTRACTION * last {
+                    chord = None;
+                } else {
+                    last = e.rel;
+                    if it == self.settings.max_corrector_iter {
+                        break;
+                    }
+                    let Some(dx) = Self::newton_step(j, &e, row, &x, value) else {
+                        return Ok(None);
+                    };
+                    x += dx;
+                    chord_steps += 1;
+                    continue;
+                }
+            }
             let Some((e, jac)) = self.linearise(&xs, p)? else {
                 return Ok(None);
             };
@@ -314,27 +356,50 @@ impl<const N: usize, Fam: Family<N>> Runner<'_, N, Fam> {
                     p,
                     eval: e,
                     tangent,
-                    iterations: it,
+                    iterations: it - chord_steps + chord_steps.div_ceil(2),
+                    jac: Some(jac),
                 }));
             }
             if it == self.settings.max_corrector_iter {
                 break;
             }
-            let mut b = jac.resize_vertically(n + 1, 0.0);
-            for k in 0..=n {
-                b[(n, k)] = row[k];
-            }
-            let mut rhs = flatten(&e.mismatch).resize_vertically(n + 1, 0.0);
-            rhs[n] = row.dot(&x) - value;
-            let Some(dx) = b.lu().solve(&(-rhs)) else {
+            let Some(dx) = Self::newton_step(&jac, &e, row, &x, value) else {
                 return Ok(None);
             };
-            if !dx.iter().all(|v| v.is_finite()) {
-                return Ok(None);
-            }
             x += dx;
         }
         Ok(None)
+    }
+
+    /// The step `dx` of `[jac; row] dx = -[G; <row, x> - value]`; `None`
+    /// for a singular or non-finite solve.
+    fn newton_step(
+        jac: &DMatrix<f64>,
+        e: &Eval<N>,
+        row: &DVector<f64>,
+        x: &DVector<f64>,
+        value: f64,
+    ) -> Option<DVector<f64>> {
+        let n = x.len() - 1;
+        let mut b = jac.clone().resize_vertically(n + 1, 0.0);
+        for k in 0..=n {
+            b[(n, k)] = row[k];
+        }
+        let mut rhs = flatten(&e.mismatch).resize_vertically(n + 1, 0.0);
+        rhs[n] = row.dot(x) - value;
+        let dx = b.lu().solve(&(-rhs))?;
+        dx.iter().all(|v| v.is_finite()).then_some(dx)
+    }
+
+    /// The shooting mismatch at `(xs, p)` from the state alone (no
+    /// variational equations); `None` as in [`Runner::linearise`].
+    fn mismatch(&mut self, xs: &[[f64; N]], p: f64) -> crate::Result<Option<Eval<N>>> {
+        let Some(flow) = self.flow_at(p)? else {
+            return Ok(None);
+        };
+        let e = evaluate(&flow, xs, self.steps, false);
+        self.state_steps += self.steps as u64;
+        Ok(e.rel.is_finite().then_some(e))
     }
 
     /// Corrected point at arclength `sigma` from `a` along `a`'s tangent.
@@ -344,7 +409,7 @@ impl<const N: usize, Fam: Family<N>> Runner<'_, N, Fam> {
         let value = row.dot(&xa) + sigma;
         let guess = &xa + &a.tangent * sigma;
         let t = a.tangent.clone();
-        self.correct(guess, &row, value, &t)
+        self.correct(guess, &row, value, &t, a.jac.as_ref())
     }
 
     /// Corrected point with `p = bound`, from a linear interpolation of `a`,
@@ -362,7 +427,7 @@ impl<const N: usize, Fam: Family<N>> Runner<'_, N, Fam> {
         let mut row = DVector::zeros(xa.len());
         row[xa.len() - 1] = 1.0;
         let t = a.tangent.clone();
-        self.correct(guess, &row, bound, &t)
+        self.correct(guess, &row, bound, &t, a.jac.as_ref())
     }
 
     /// Zero of `f` on the branch between `a` (arclength 0, value `fa`) and
@@ -548,7 +613,7 @@ impl<const N: usize, Fam: Family<N>> Runner<'_, N, Fam> {
         let guess = Self::to_vector(&xs, node.p);
         let mut row = DVector::zeros(N * m + 1);
         row[N * m] = 1.0;
-        self.correct(guess, &row, node.p, &reference)
+        self.correct(guess, &row, node.p, &reference, None)
     }
 }
 
@@ -599,7 +664,7 @@ pub fn continue_branch<const N: usize, Fam: Family<N>>(
     let mut up = DVector::zeros(N * m0 + 1);
     up[N * m0] = 1.0;
     let guess = Runner::<N, Fam>::to_vector(&orbit.states, lo);
-    let Some(cur) = run.correct(guess, &up.clone(), lo, &up)? else {
+    let Some(cur) = run.correct(guess, &up.clone(), lo, &up, None)? else {
         return Ok(empty(
             BranchEnd::NoStartOrbit {
                 residual: orbit.eval.rel,
@@ -776,7 +841,7 @@ pub fn switch_at_period_doubling<const N: usize, Fam: Family<N>>(
     let guess = Runner::<N, Fam>::to_vector(&[pd.point.y0], p);
     let no_switch = |why: &str| crate::Error::invalid("period doubling", p, why.to_string());
     let node_k = run_k
-        .correct(guess, &e_p.clone(), p, &e_p)?
+        .correct(guess, &e_p.clone(), p, &e_p, None)?
         .ok_or_else(|| no_switch("a point where the period-k orbit converges"))?;
     let m = node_k.eval.monodromy();
     let a = DMatrix::from_iterator(N, N, (m + Mat::<N>::identity()).iter().copied());
@@ -848,6 +913,7 @@ pub fn switch_at_period_doubling<const N: usize, Fam: Family<N>>(
         p,
         tangent: d / norm,
         iterations: 0,
+        jac: None,
     };
     // The corrector may fall back onto the period-k branch where that curves
     // strongly (it meets the hyperplane again at second order): accept only
