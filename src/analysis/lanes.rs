@@ -183,6 +183,31 @@ pub fn free_threads() -> usize {
     }
 }
 
+/// `rayon::join(a, b)` with each side marked as an [`OuterJob`] while it
+/// runs: for a job beside a long sequential one (the band's periodic-orbit
+/// branch beside `check`), so that while both run the sweeps of the other
+/// form lane groups for the one free thread instead of scalar runs that
+/// queue behind the sequential job. Only the grouping changes, never a
+/// result.
+pub fn join_jobs<A, B, RA, RB>(a: A, b: B) -> (RA, RB)
+where
+    A: FnOnce() -> RA + Send,
+    B: FnOnce() -> RB + Send,
+    RA: Send,
+    RB: Send,
+{
+    rayon::join(
+        || {
+            let _job = OuterJob::start();
+            a()
+        },
+        || {
+            let _job = OuterJob::start();
+            b()
+        },
+    )
+}
+
 /// Index of the first simulation of each group of `sizes`.
 pub fn group_starts(sizes: &[usize]) -> Vec<usize> {
     sizes

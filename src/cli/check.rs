@@ -51,7 +51,7 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     // A single speed has no run-up or run-down, hence no jumps.
     let single_speed =
         gearopt::design::check::band_of(&design, &train).is_ok_and(|(b, _)| b[0] == b[1]);
-    let (r, branch) = rayon::join(
+    let (r, branch) = gearopt::analysis::lanes::join_jobs(
         || {
             check_design(&design, &train, &settings, &|n| {
                 sims.fetch_add(n, Ordering::Relaxed);

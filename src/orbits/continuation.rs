@@ -163,6 +163,10 @@ pub struct Branch<const N: usize> {
     pub state_steps: u64,
 }
 
+/// Fraction of [`ContinuationSettings::max_turn`] the step control aims
+/// the next step's tangent turn at.
+pub const TURN_TARGET: f64 = 0.6;
+
 /// Largest ratio of successive relative mismatches a chord iteration of
 /// the corrector may reach; a slower one switches to Newton's method.
 pub const CHORD_CONTRACTION: f64 = 0.1;
@@ -740,6 +744,7 @@ fn trace<const N: usize, Fam: Family<N>>(
             }
             (None, None) => None,
         };
+        let ds_taken = ds;
         let Some((next, out)) = solved else {
             ds *= 0.5;
             if ds < run.settings.ds_min {
@@ -749,6 +754,8 @@ fn trace<const N: usize, Fam: Family<N>>(
         };
         let found = run.specials(&cur, &next, points.len() - 1)?;
         special.extend(found);
+        // The tangent's turn over this step, for the next step's length.
+        let turn = run.dot(&cur.tangent, &next.tangent).clamp(-1.0, 1.0).acos();
         points.push(run.point(&next));
         if out {
             break BranchEnd::Range;
@@ -759,8 +766,14 @@ fn trace<const N: usize, Fam: Family<N>>(
             ds * 0.6
         } else {
             ds
+        };
+        // At most TURN_TARGET of the largest turn expected over the next
+        // step (the turn grows about linearly with the step), so steps are
+        // not lengthened into a turn that rejects them.
+        if turn > 0.0 {
+            ds = ds.min(ds_taken * TURN_TARGET * run.settings.max_turn / turn);
         }
-        .clamp(run.settings.ds_min, run.settings.ds_max);
+        ds = ds.clamp(run.settings.ds_min, run.settings.ds_max);
         cur = next;
         if run.settings.shooting.method == Method::Auto
             && cur.xs.len() == 1

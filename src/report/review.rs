@@ -981,7 +981,7 @@ pub fn design_review_with_check(
 ) -> Result<(Vec<OutputFile>, CheckReport)> {
     // The band's periodic-orbit branch (one sequential continuation) runs
     // beside the check, which leaves a core idle in its sequential phases.
-    let (check, orbits) = rayon::join(
+    let (check, orbits) = crate::analysis::lanes::join_jobs(
         || check_design(design, train, settings, progress),
         || super::orbits::review_section(design, train, settings, stem),
     );
