@@ -918,6 +918,11 @@ fn check_lists_the_jump_speeds_and_the_coexistence_interval() {
         v["jumps"]["coexistence_omega1"][0][0].as_f64().unwrap(),
         folds[0]
     );
+    // The branch crossed the band, and says where it looked.
+    assert_eq!(v["jumps"]["end"]["reason"], "range", "{}", v["jumps"]);
+    let covered = &v["jumps"]["covered_omega1"];
+    let (lo, hi) = (covered[0].as_f64().unwrap(), covered[1].as_f64().unwrap());
+    assert!(lo < folds[0] && hi > folds[1], "{covered}");
     // The check's own keys stay at the top level.
     assert!(v.get("decision").is_some(), "{v}");
 }

@@ -97,6 +97,14 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
             error: Option<String>,
             /// Why jumps do not apply (a single-speed band), if they do not.
             not_applicable: Option<&'static str>,
+            /// Omega1 from the branch's first to its last orbit: where folds
+            /// were looked for (the band, unless the branch ended early).
+            covered_omega1: Option<[f64; 2]>,
+            /// The same in input rpm (physical designs).
+            covered_rpm: Option<[f64; 2]>,
+            /// Why the branch ended (`{"reason": "range"}` when it crossed
+            /// the band).
+            end: Option<gearopt::orbits::BranchEnd>,
         }
         #[derive(serde::Serialize)]
         struct Out<'a> {
@@ -111,10 +119,28 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
                 coexistence_omega1: Vec::new(),
                 error: None,
                 not_applicable: Some(SINGLE_SPEED_JUMPS),
+                covered_omega1: None,
+                covered_rpm: None,
+                end: None,
             },
             Some(Ok(b)) => {
                 let folds = gearopt::orbits::summary::fold_params(b);
+                let covered =
+                    b.points
+                        .iter()
+                        .map(|p| p.param)
+                        .fold(None, |r: Option<[f64; 2]>, w| {
+                            Some(r.map_or([w, w], |[lo, hi]| [lo.min(w), hi.max(w)]))
+                        });
                 Jumps {
+                    covered_rpm: covered.and_then(|c| {
+                        train
+                            .physical
+                            .as_ref()
+                            .map(|p| c.map(|w| p.rpm_from_omega1(w)))
+                    }),
+                    covered_omega1: covered,
+                    end: Some(b.end),
                     folds_rpm: train
                         .physical
                         .as_ref()
@@ -131,6 +157,9 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
                 coexistence_omega1: Vec::new(),
                 error: Some(e.to_string()),
                 not_applicable: None,
+                covered_omega1: None,
+                covered_rpm: None,
+                end: None,
             },
         };
         out!("{}", json(&Out { check: &r, jumps })?)?;
