@@ -219,45 +219,8 @@ pub fn stage_pieces(
     k_m: f64,
     b_n: f64,
 ) -> Result<StagePieces> {
-    let rows: Vec<Result<PhaseRow>> = (0..grid)
-        .into_par_iter()
-        .map_init(
-            || (Workspace::default(), Vec::new()),
-            |(ws, out), k| {
-                let psi = k as f64 / grid as f64;
-                let scale = |v: &[Piece], n: usize| -> Vec<[f64; 2]> {
-                    (0..n)
-                        .map(|i| {
-                            let pc = v[i.min(v.len() - 1)];
-                            [pc.slope_n_per_m / k_m, pc.intercept_n / (k_m * b_n)]
-                        })
-                        .collect()
-                };
-                let ed = law.pieces_into(psi, Flank::Drive, p, Some(w_s_n), ws, out)?;
-                let d = scale(out, p);
-                let ec = law.pieces_into(psi, Flank::Coast, q, None, ws, out)?;
-                let c = scale(out, q);
-                Ok((d, c, worse(ed, ec)))
-            },
-        )
-        .collect();
-    let mut drive = Vec::with_capacity(grid * p);
-    let mut coast = Vec::with_capacity(grid * q);
-    let mut err: f64 = 0.0;
-    for r in rows {
-        let (d, c, e) = r?;
-        drive.extend(d);
-        coast.extend(c);
-        err = worse(err, e);
-    }
-    Ok(StagePieces {
-        grid,
-        drive_count: p,
-        coast_count: q,
-        drive,
-        coast,
-        max_error: err / (k_m * b_n),
-    })
+    let mut one = stage_pieces_many(law, grid, &[[p, q]], &[w_s_n], k_m, b_n)?;
+    Ok(one.pop().expect("one rung fitted"))
 }
 
 /// The piece law of both stages: the 2 + 1 kernel when its force error is
@@ -276,40 +239,16 @@ pub fn piece_law(
     b_n: f64,
     w_s: [f64; 2],
 ) -> Result<PieceLaw> {
-    let build = |widths: [usize; 2]| -> Result<[StagePieces; 2]> {
-        Ok([
-            stage_pieces(&laws[0], law_grid(teeth, 0), widths, w_s[0], k_m[0], b_n)?,
-            stage_pieces(&laws[1], law_grid(teeth, 1), widths, w_s[1], k_m[1], b_n)?,
-        ])
-    };
-    let within = |s: usize, max_error: f64| max_error * k_m[s] * b_n <= PIECE_TOL * w_s[s].abs();
-    let mut narrow_fails = false;
-    for s in 0..2 {
-        let e = stage_max_error(&laws[s], law_grid(teeth, s), [2, 1], w_s[s], k_m[s], b_n)?;
-        narrow_fails |= !within(s, e);
-    }
-    let stages = if narrow_fails {
-        build([4, 2])?
-    } else {
-        let narrow = build([2, 1])?;
-        if (0..2).all(|s| within(s, narrow[s].max_error)) {
-            narrow
-        } else {
-            build([4, 2])?
-        }
-    };
-    Ok(PieceLaw {
-        stages,
-        slices: [laws[0].n_slices(), laws[1].n_slices()],
-    })
+    let mut one = piece_ladder(teeth, laws, k_m, b_n, &[w_s])?;
+    Ok(one.pop().expect("one law fitted"))
 }
 
 /// [`piece_law`] at several static force pairs `w_s` (N) of one design's
 /// laws (the rungs of a torque ladder, [`super::torque`]): each law is
-/// the one `piece_law` fits at its `w_s`, bit for bit (the tests compare),
-/// but every phase's contacts are sorted once for all of them and the
-/// coast pieces, which do not depend on the static force, are fitted once
-/// per piece count.
+/// the one fitted at its `w_s` alone, bit for bit (the tests compare), but
+/// every phase's contacts are sorted once for all of them and the coast
+/// pieces, which do not depend on the static force, are fitted once per
+/// piece count. The kernel of each is chosen as [`piece_law`] says.
 pub fn piece_ladder(
     teeth: [u32; 4],
     laws: &[ContactLaw; 2],
@@ -384,22 +323,45 @@ pub fn piece_ladder(
         .collect())
 }
 
-/// Buffers of one worker of [`many_rows`].
+/// One flank's requests `(pieces, static force)` of [`many_fits`] and
+/// their fits.
+#[derive(Default)]
+struct FlankFits {
+    requests: Vec<(usize, Option<f64>)>,
+    out: Vec<Vec<Piece>>,
+    err: Vec<f64>,
+}
+
+impl FlankFits {
+    /// Fits every request at `psi` on `flank` (one sort of the contacts).
+    fn fit(&mut self, law: &ContactLaw, psi: f64, flank: Flank, ws: &mut Workspace) -> Result<()> {
+        let n = self.requests.len();
+        self.out.resize_with(n, Vec::new);
+        self.err.resize(n, 0.0);
+        law.pieces_many_into(
+            psi,
+            flank,
+            &self.requests,
+            ws,
+            &mut self.out[..n],
+            &mut self.err[..n],
+        )
+    }
+}
+
+/// Buffers of one worker of [`many_fits`].
 #[derive(Default)]
 struct ManyScratch {
     ws: Workspace,
-    drive: Vec<(usize, Option<f64>)>,
-    coast: Vec<(usize, Option<f64>)>,
-    drive_out: Vec<Vec<Piece>>,
-    coast_out: Vec<Vec<Piece>>,
-    drive_err: Vec<f64>,
-    coast_err: Vec<f64>,
+    drive: FlankFits,
+    coast: FlankFits,
 }
 
 /// The fits of one phase for every rung `r` (`widths[r] = [p, q]`, the
 /// drive flank keeping the segment of `w_s_n[r]`): what [`stage_pieces`]
-/// fits there, left in `sc` (drive fit `r` in `drive_out[r]`, the coast fit
-/// of rung `r` at the index of its `q` in `sc.coast`).
+/// fits there, left in `sc` (drive fit `r` at index `r` of `sc.drive`, the
+/// coast fit of rung `r` at the index of its `q` in `sc.coast`, each count
+/// once: the coast fits do not depend on the static force).
 fn many_fits(
     law: &ContactLaw,
     psi: f64,
@@ -407,46 +369,38 @@ fn many_fits(
     w_s_n: &[f64],
     sc: &mut ManyScratch,
 ) -> Result<()> {
-    let n = widths.len();
-    sc.drive.clear();
+    sc.drive.requests.clear();
     sc.drive
+        .requests
         .extend(widths.iter().zip(w_s_n).map(|(w, &f)| (w[0], Some(f))));
-    sc.coast.clear();
+    sc.coast.requests.clear();
     for w in widths {
-        if !sc.coast.iter().any(|c| c.0 == w[1]) {
-            sc.coast.push((w[1], None));
+        if !sc.coast.requests.iter().any(|c| c.0 == w[1]) {
+            sc.coast.requests.push((w[1], None));
         }
     }
-    sc.drive_out.resize_with(n, Vec::new);
-    sc.drive_err.resize(n, 0.0);
-    let m = sc.coast.len();
-    sc.coast_out.resize_with(m, Vec::new);
-    sc.coast_err.resize(m, 0.0);
-    law.pieces_many_into(
-        psi,
-        Flank::Drive,
-        &sc.drive,
-        &mut sc.ws,
-        &mut sc.drive_out[..n],
-        &mut sc.drive_err[..n],
-    )?;
-    law.pieces_many_into(
-        psi,
-        Flank::Coast,
-        &sc.coast,
-        &mut sc.ws,
-        &mut sc.coast_out[..m],
-        &mut sc.coast_err[..m],
-    )?;
-    Ok(())
+    sc.drive.fit(law, psi, Flank::Drive, &mut sc.ws)?;
+    sc.coast.fit(law, psi, Flank::Coast, &mut sc.ws)
 }
 
 /// The index in `sc.coast` of coast piece count `q`.
 fn coast_index(sc: &ManyScratch, q: usize) -> usize {
     sc.coast
+        .requests
         .iter()
         .position(|c| c.0 == q)
         .expect("every rung's coast count was fitted")
+}
+
+/// The first `n` of `pieces` (the last repeated to pad a shorter row) in
+/// the units of eq. 10: slopes over `k_m`, intercepts over `k_m b_n`.
+fn scaled(pieces: &[Piece], n: usize, k_m: f64, b_n: f64) -> Vec<[f64; 2]> {
+    (0..n)
+        .map(|i| {
+            let pc = pieces[i.min(pieces.len() - 1)];
+            [pc.slope_n_per_m / k_m, pc.intercept_n / (k_m * b_n)]
+        })
+        .collect()
 }
 
 /// [`stage_pieces`] of every rung `r` (`widths[r]`, static force
@@ -459,14 +413,6 @@ fn stage_pieces_many(
     k_m: f64,
     b_n: f64,
 ) -> Result<Vec<StagePieces>> {
-    let scale = |v: &[Piece], n: usize| -> Vec<[f64; 2]> {
-        (0..n)
-            .map(|i| {
-                let pc = v[i.min(v.len() - 1)];
-                [pc.slope_n_per_m / k_m, pc.intercept_n / (k_m * b_n)]
-            })
-            .collect()
-    };
     let rows: Vec<Result<Vec<PhaseRow>>> = (0..grid)
         .into_par_iter()
         .map_init(ManyScratch::default, |sc, k| {
@@ -477,9 +423,9 @@ fn stage_pieces_many(
                 .map(|(r, &[p, q])| {
                     let c = coast_index(sc, q);
                     (
-                        scale(&sc.drive_out[r], p),
-                        scale(&sc.coast_out[c], q),
-                        worse(sc.drive_err[r], sc.coast_err[c]),
+                        scaled(&sc.drive.out[r], p, k_m, b_n),
+                        scaled(&sc.coast.out[c], q, k_m, b_n),
+                        worse(sc.drive.err[r], sc.coast.err[c]),
                     )
                 })
                 .collect())
@@ -516,8 +462,10 @@ fn stage_pieces_many(
         .collect())
 }
 
-/// [`stage_max_error`] of the 2 + 1 fit at every static force of `w_s_n`
-/// (N), sorting each phase's contacts once.
+/// The largest force error of the 2 + 1 [`stage_pieces`] over every
+/// [`PRECHECK_STRIDE`]-th phase of its grid (same units and arithmetic as
+/// its `max_error`), at every static force of `w_s_n` (N), sorting each
+/// phase's contacts once.
 fn stage_max_errors(
     law: &ContactLaw,
     grid: usize,
@@ -534,7 +482,7 @@ fn stage_max_errors(
             many_fits(law, k as f64 / grid as f64, &widths, w_s_n, sc)?;
             let c = coast_index(sc, 1);
             Ok((0..widths.len())
-                .map(|r| worse(sc.drive_err[r], sc.coast_err[c]))
+                .map(|r| worse(sc.drive.err[r], sc.coast.err[c]))
                 .collect())
         })
         .collect();
@@ -549,38 +497,6 @@ fn stage_max_errors(
 
 /// Every how many grid phases the 2 + 1 pre-check of [`piece_law`] fits.
 pub const PRECHECK_STRIDE: usize = 64;
-
-/// The largest force error of [`stage_pieces`] over every
-/// [`PRECHECK_STRIDE`]-th phase of its grid, in the same units and by the
-/// same arithmetic as its `max_error`.
-fn stage_max_error(
-    law: &ContactLaw,
-    grid: usize,
-    [p, q]: [usize; 2],
-    w_s_n: f64,
-    k_m: f64,
-    b_n: f64,
-) -> Result<f64> {
-    let errors: Vec<Result<f64>> = (0..grid)
-        .step_by(PRECHECK_STRIDE)
-        .collect::<Vec<_>>()
-        .into_par_iter()
-        .map_init(
-            || (Workspace::default(), Vec::new()),
-            |(ws, out), k| {
-                let psi = k as f64 / grid as f64;
-                let ed = law.pieces_into(psi, Flank::Drive, p, Some(w_s_n), ws, out)?;
-                let ec = law.pieces_into(psi, Flank::Coast, q, None, ws, out)?;
-                Ok(worse(ed, ec))
-            },
-        )
-        .collect();
-    let mut err: f64 = 0.0;
-    for e in errors {
-        err = worse(err, e?);
-    }
-    Ok(err / (k_m * b_n))
-}
 
 /// The larger of two fit errors, N; a NaN error counts as infinite (so it
 /// cannot pass [`PIECE_TOL`] or serve as an exact table), where `f64::max`
