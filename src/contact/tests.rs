@@ -794,3 +794,63 @@ fn newton_static_solves_match_the_sorted_segments() {
         );
     }
 }
+
+/// Several requests of one phase and flank, sorted once, give each what a
+/// request alone gives, bit for bit; a request that is out of range, or
+/// buffers of the wrong length, are refused.
+#[test]
+fn pieces_of_several_requests_are_those_of_each_alone() {
+    let law = helical_law();
+    let (mut ws, mut alone) = (Workspace::default(), Vec::new());
+    let mut compared = 0;
+    for k in 0..200 {
+        let psi = k as f64 / 200.0;
+        for (flank, sign) in [(Flank::Drive, 1.0), (Flank::Coast, -1.0)] {
+            let requests = [
+                (4, Some(sign * 9000.0)),
+                (2, Some(sign * 1500.0)),
+                (1, Some(sign * 400.0)),
+                (2, None),
+                (4, None),
+            ];
+            let mut outs = vec![Vec::new(); requests.len()];
+            let mut errors = vec![f64::NAN; requests.len()];
+            law.pieces_many_into(psi, flank, &requests, &mut ws, &mut outs, &mut errors)
+                .unwrap();
+            for (i, &(p, w)) in requests.iter().enumerate() {
+                let e = law
+                    .pieces_into(psi, flank, p, w, &mut ws, &mut alone)
+                    .unwrap();
+                assert_eq!(e.to_bits(), errors[i].to_bits(), "psi {psi} {flank:?} {i}");
+                assert_eq!(alone, outs[i], "psi {psi} {flank:?} {i}");
+                compared += usize::from(e > 0.0);
+            }
+        }
+    }
+    assert!(compared > 100, "inexact fits compared: {compared}");
+    let mut outs = vec![Vec::new(); 2];
+    let mut errors = vec![0.0; 1];
+    assert!(
+        law.pieces_many_into(
+            0.0,
+            Flank::Drive,
+            &[(2, None), (4, None)],
+            &mut ws,
+            &mut outs,
+            &mut errors
+        )
+        .is_err()
+    );
+    let mut errors = vec![0.0; 2];
+    assert!(
+        law.pieces_many_into(
+            0.0,
+            Flank::Drive,
+            &[(2, None), (0, None)],
+            &mut ws,
+            &mut outs,
+            &mut errors
+        )
+        .is_err()
+    );
+}

@@ -233,31 +233,23 @@ fn mesh(z1: u32, z2: u32, m: f64, x1: f64, x2: f64) -> Mesh {
     .unwrap()
 }
 
-/// Tooth counts and shifts of the comparison, including shifted pairs at
-/// the standard and at non-standard centre distances.
 /// Running-sense sigma of gear 2 (in stage 1) and of gear 3 (in stage 2)
 /// under `load`, from the geometric construction.
 fn intermediate_sigmas(s1: &Mesh, s2: &Mesh, load: LoadFlank) -> (f64, f64) {
-    match load {
-        LoadFlank::Drive => (
-            Construction::new(&s1.pinion, &s1.wheel, s1.centre_distance_mm)
-                .sigmas()
-                .1,
-            Construction::new(&s2.pinion, &s2.wheel, s2.centre_distance_mm)
-                .sigmas()
-                .0,
-        ),
-        LoadFlank::Coast => (
-            Construction::new(&s1.wheel, &s1.pinion, s1.centre_distance_mm)
-                .sigmas()
-                .0,
-            Construction::new(&s2.wheel, &s2.pinion, s2.centre_distance_mm)
-                .sigmas()
-                .1,
-        ),
-    }
+    // (pinion, wheel) sigmas of a stage: on coast the wheel drives.
+    let sigmas = |m: &Mesh| match load {
+        LoadFlank::Drive => Construction::new(&m.pinion, &m.wheel, m.centre_distance_mm).sigmas(),
+        LoadFlank::Coast => {
+            let (wheel, pinion) =
+                Construction::new(&m.wheel, &m.pinion, m.centre_distance_mm).sigmas();
+            (pinion, wheel)
+        }
+    };
+    (sigmas(s1).1, sigmas(s2).0)
 }
 
+/// Tooth counts and shifts of the comparison, including shifted pairs at
+/// the standard and at non-standard centre distances.
 fn test_meshes() -> Vec<Mesh> {
     [
         (17, 40, 2.0, 0.0, 0.0),

@@ -280,17 +280,17 @@ pub fn piece_ladder(
         .iter()
         .map(|&f| if f { [4, 2] } else { [2, 1] })
         .collect();
-    let fit = |s: usize| {
+    let fit = |s: usize, widths: &[[usize; 2]], rungs: &[usize]| {
         stage_pieces_many(
             &laws[s],
             law_grid(teeth, s),
-            &widths,
-            &stage_forces(s, &all),
+            widths,
+            &stage_forces(s, rungs),
             k_m[s],
             b_n,
         )
     };
-    let (mut s0, mut s1) = (fit(0)?, fit(1)?);
+    let (mut s0, mut s1) = (fit(0, &widths, &all)?, fit(1, &widths, &all)?);
     // A 2 + 1 fit the pre-check passed but the whole grid does not: 4 + 2.
     let redo: Vec<usize> = (0..n)
         .filter(|&r| {
@@ -300,15 +300,7 @@ pub fn piece_ladder(
     if !redo.is_empty() {
         let wide = vec![[4, 2]; redo.len()];
         for (s, fits) in [&mut s0, &mut s1].into_iter().enumerate() {
-            let refit = stage_pieces_many(
-                &laws[s],
-                law_grid(teeth, s),
-                &wide,
-                &stage_forces(s, &redo),
-                k_m[s],
-                b_n,
-            )?;
-            for (&r, f) in redo.iter().zip(refit) {
+            for (&r, f) in redo.iter().zip(fit(s, &wide, &redo)?) {
                 fits[r] = f;
             }
         }
@@ -413,6 +405,13 @@ fn stage_pieces_many(
     k_m: f64,
     b_n: f64,
 ) -> Result<Vec<StagePieces>> {
+    if widths.len() != w_s_n.len() {
+        return Err(Error::invalid(
+            "static forces",
+            w_s_n.len(),
+            format!("one per piece count ({})", widths.len()),
+        ));
+    }
     let rows: Vec<Result<Vec<PhaseRow>>> = (0..grid)
         .into_par_iter()
         .map_init(ManyScratch::default, |sc, k| {
@@ -602,10 +601,17 @@ pub fn shared_piece_ladder(
         .iter()
         .map(|&w| law_key(teeth, laws, k_m, b_n, w))
         .collect();
+    // Kept laws are taken and become the most recently used.
     let mut found: Vec<Option<std::sync::Arc<PieceLaw>>> = {
-        let kept = lock();
+        let mut kept = lock();
         keys.iter()
-            .map(|key| kept.iter().find(|(k, _)| k == key).map(|(_, l)| l.clone()))
+            .map(|key| {
+                let i = kept.iter().position(|(k, _)| k == key)?;
+                let entry = kept.remove(i);
+                let law = entry.1.clone();
+                kept.push(entry);
+                Some(law)
+            })
             .collect()
     };
     let missing: Vec<usize> = (0..w_s.len()).filter(|&i| found[i].is_none()).collect();

@@ -155,7 +155,8 @@ impl TorqueLoad {
     /// by one), and keeps them. A train calls it once for its band, so the
     /// speeds of a sweep find their tables instead of fitting them as they
     /// come (two threads at once fitting the same one). Nothing to do
-    /// without refits or where the design's table covers the range.
+    /// without refits or where the design's table covers the range; at
+    /// most [`REFIT_CACHE`] rungs.
     ///
     /// # Errors
     /// A fit that fails (it cannot for a train that was built).
@@ -191,6 +192,10 @@ impl TorqueLoad {
         {
             let cache = r.cache.lock().map_err(|_| poisoned())?;
             rungs.retain(|t| !cache.iter().any(|(k, _)| *k == t.to_bits()));
+            // At most the rungs the train has room for (the highest
+            // torques; lower ones are fitted as they come), so no table is
+            // dropped before it is used.
+            rungs.truncate(REFIT_CACHE.saturating_sub(cache.len()));
         }
         if rungs.is_empty() {
             return Ok(());
