@@ -74,6 +74,16 @@ pub struct SimSettings {
     /// the cost changes; responses that did not converge keep the full
     /// window. Used by the advisor's band objective; off by default.
     pub periodic_window: bool,
+    /// Extrapolate the automatic transient to its limit (docs/model.md
+    /// section 22): once the Poincare points one system period apart
+    /// contract, a recurrence of order 1 or 2 fitted to five of them gives
+    /// the limit they approach, and the transient goes on from there until
+    /// the unchanged residual test certifies it. The same steady states to
+    /// the transient tolerance in fewer periods. Used by the advisor's band
+    /// objective; off by default (so `simulate` and `sweep` integrate the
+    /// transient as it comes).
+    #[serde(default)]
+    pub extrapolate_transient: bool,
 }
 
 /// Shortest window of [`SimSettings::periodic_window`], in `Tp`.
@@ -91,6 +101,7 @@ impl Default for SimSettings {
             max_period: 8,
             start_offset_tp: 0,
             periodic_window: false,
+            extrapolate_transient: false,
         }
     }
 }

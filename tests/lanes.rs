@@ -257,9 +257,16 @@ fn automatic_transients_end_per_lane_as_in_the_scalar_path() {
     let y0s: Vec<[f64; 6]> = (0..8)
         .map(|k| [0.3 * k as f64, -0.1 * k as f64, 0.0, 0.0, 0.0, 0.2])
         .collect();
+    // The advisor's extrapolated transients (docs/model.md section 22)
+    // jump per lane, as the scalar path does.
+    let extrapolating = SimSettings {
+        extrapolate_transient: true,
+        ..auto(50, 600, true)
+    };
     for (w, n) in [(0.7, 8), (0.95, 5), (1.45, 3)] {
         check_lanes(&t, w, &phis[..n], &auto(20, 600, false), &y0s[..n]);
         check_lanes(&t, w, &phis[..n], &auto(50, 600, true), &y0s[..n]);
+        check_lanes(&t, w, &phis[..n], &extrapolating, &y0s[..n]);
     }
     let mut chaos = paper_train(40, 20, 0.02);
     chaos.params.e1 = 0.3;
@@ -284,6 +291,17 @@ fn automatic_transients_end_per_lane_as_in_the_scalar_path() {
         })
         .collect();
     assert!(lengths.len() >= 3, "{lengths:?}");
+    // The extrapolating lanes above did jump: shorter transients.
+    let tp = |s: &SimSettings| -> u64 {
+        (0..8)
+            .map(|k| {
+                let r = simulate(&t, 0.7, 0.0625 * k as f64, s, &y0s[k], None).unwrap();
+                r.transient.periods
+            })
+            .sum()
+    };
+    let (jumped, plain) = (tp(&extrapolating), tp(&auto(50, 600, true)));
+    assert!(jumped < plain, "{jumped} / {plain} Tp");
     // 40/21 (system period 40 Tp): the convergence test on one point per
     // mesh period (stride) with a periodic window.
     let t21 = paper_train(40, 21, 0.08);

@@ -1208,8 +1208,14 @@ fn run_group<R: LaneKernel, const L: usize>(
             match s {
                 Stage::Transient { state, left } => {
                     *left -= m;
-                    if *left == 0 && g.failed[l].is_none() {
-                        state.push(schedule, &lane(&g.runner.y, l));
+                    // An extrapolating transient may go on from another state.
+                    if *left == 0
+                        && g.failed[l].is_none()
+                        && let Some(x) = state.push(schedule, &lane(&g.runner.y, l))
+                    {
+                        for (v, &xk) in g.runner.y.iter_mut().zip(&x) {
+                            v[l] = xk;
+                        }
                     }
                 }
                 Stage::Window { poincare, left, .. } => {

@@ -256,9 +256,11 @@ impl BandObjective {
                 "six finite weights >= 0, not all zero",
             ));
         }
-        // Converged periodic points are measured over whole orbits only.
+        // Converged periodic points are measured over whole orbits only,
+        // and their transients extrapolate to the orbit.
         let settings = SimSettings {
             periodic_window: true,
+            extrapolate_transient: true,
             ..settings
         };
         let speeds = if n == 1 || lo == hi {

@@ -20,7 +20,16 @@ pub(crate) const BLOCK: usize = 4;
 
 /// Relative Poincare distances below this count as converged to rounding
 /// (accumulated round-off of thousands of steps sits around 1e-13..1e-12).
-const ROUNDING_FLOOR: f64 = 1e-12;
+pub(crate) const ROUNDING_FLOOR: f64 = 1e-12;
+
+/// [`ROUNDING_FLOOR`] of a transient that extrapolates (`super::accel`):
+/// an extrapolation can land the points within the round-off of the
+/// integration itself, which over a long system period (the e-axle's 61
+/// `Tp` of about 300 steps each) sits at 1e-11 and need not contract, so
+/// the residual test would never see them converge; four orders of
+/// magnitude below the default tolerance, a drift of this size changes no
+/// reported figure.
+pub(crate) const EXTRAPOLATED_ROUNDING_FLOOR: f64 = 1e-10;
 
 /// Estimated remaining relative error of the newest Poincare point, for
 /// the smallest period `p <= max_p` that fits, or infinity when none does.
@@ -80,6 +89,8 @@ pub(crate) fn residual(
 /// points (asserted by a unit test).
 pub(crate) struct ResidualTracker {
     max_p: usize,
+    /// Distances below this count as converged to rounding.
+    floor: f64,
     stride: usize,
     rho: f64,
     /// Ring of the newest `cap` points.
@@ -94,11 +105,14 @@ pub(crate) struct ResidualTracker {
 
 impl ResidualTracker {
     /// An empty tracker for periods up to `max_p`, `stride` points per
-    /// system period and contraction `rho_per_sys` per system period.
-    pub(crate) fn new(max_p: usize, rho_per_sys: f64, stride: usize) -> Self {
+    /// system period, contraction `rho_per_sys` per system period and the
+    /// rounding floor `floor` ([`ROUNDING_FLOOR`] or
+    /// [`EXTRAPOLATED_ROUNDING_FLOOR`]).
+    pub(crate) fn new(max_p: usize, rho_per_sys: f64, stride: usize, floor: f64) -> Self {
         let cap = 2 * BLOCK + max_p * stride + 1;
         ResidualTracker {
             max_p,
+            floor,
             stride,
             rho: rho_per_sys,
             points: Vec::with_capacity(cap),
@@ -147,7 +161,7 @@ impl ResidualTracker {
             let recent = block(n);
             let older = block(n - BLOCK);
             let rho = self.rho.powi(p as i32);
-            if (recent <= 0.999 * older || recent <= ROUNDING_FLOOR) && rho < 1.0 {
+            if (recent <= 0.999 * older || recent <= self.floor) && rho < 1.0 {
                 let r = recent / (1.0 - rho);
                 if r < best.0 {
                     best = (r, p);
@@ -222,7 +236,7 @@ mod tests {
         let mut finite = 0;
         for (stride, max_p) in [(1, 8), (3, 8), (1, 1), (5, 3)] {
             let keep = 2 * BLOCK + max_p * stride;
-            let mut t = ResidualTracker::new(max_p, 0.7, stride);
+            let mut t = ResidualTracker::new(max_p, 0.7, stride, ROUNDING_FLOOR);
             let mut window = std::collections::VecDeque::new();
             for k in 0..200 {
                 let scale = if k < 80 {

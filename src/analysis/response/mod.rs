@@ -17,6 +17,7 @@
 //! (`window`), the repetition of a divergence with a finer step
 //! (`divergence`) and the reference path (`reference`).
 
+mod accel;
 mod convergence;
 mod divergence;
 mod plan;
@@ -31,7 +32,7 @@ pub use plan::Plan;
 pub use reference::{Reference, Windows, simulate_reference};
 pub(crate) use stepper::check_finite;
 pub(crate) use table::Tabulated;
-pub(crate) use transient::{Schedule, TransientState};
+pub(crate) use transient::{Schedule, TransientState, expected_extrapolated_tp};
 pub(crate) use window::{Moments, Observables, WindowEnd, WindowSums, response_of};
 
 use crate::error::{Error, Result};
@@ -347,7 +348,9 @@ fn simulate_law<R: Tabulated>(
     let mut tr = TransientState::new(&schedule, &r.y);
     while tr.wants_more(&schedule) {
         r.run(schedule.chunk_steps, n_p, &mut Unobserved)?;
-        tr.push(&schedule, &r.y);
+        if let Some(x) = tr.push(&schedule, &r.y) {
+            r.y = x;
+        }
     }
     let transient = tr.report(&schedule);
     let measure_tp = tr.measure_tp(&schedule);

@@ -2,7 +2,10 @@
 //! automatic length, early stop on converged Poincare points, and the window
 //! length that follows.
 
-use super::convergence::{BLOCK, ResidualTracker};
+use super::accel::{FIT_POINTS, extrapolate};
+use super::convergence::{
+    BLOCK, EXTRAPOLATED_ROUNDING_FLOOR, ROUNDING_FLOOR, ResidualTracker, rel_dist,
+};
 use super::{Plan, TransientReport};
 use crate::settings::{PERIODIC_WINDOW_MIN_TP, SimSettings, Transient};
 use std::f64::consts::PI;
@@ -32,12 +35,22 @@ pub(crate) struct Schedule {
     tol: f64,
     full_tp: u64,
     periodic_window: bool,
+    extrapolate: bool,
 }
 
 impl Schedule {
     /// `Tp` per system period.
     pub(crate) fn sys_tp(&self) -> u64 {
         self.sys_tp
+    }
+
+    /// The residual test's rounding floor.
+    fn floor(&self) -> f64 {
+        if self.extrapolate {
+            EXTRAPOLATED_ROUNDING_FLOOR
+        } else {
+            ROUNDING_FLOOR
+        }
     }
 
     pub(crate) fn new(plan: &Plan, settings: &SimSettings, omega1: f64) -> Self {
@@ -97,9 +110,40 @@ impl Schedule {
             tol: settings.transient_tol,
             full_tp: plan.whole_systems(settings.measure_periods.max(1) as u64),
             periodic_window: settings.periodic_window,
+            extrapolate: auto && settings.extrapolate_transient,
         }
     }
 }
+
+/// Largest relative distance between the newest two system-period points
+/// at which the transient extrapolates: closer to the orbit than this the
+/// map is linear to the fit's accuracy.
+const MAX_JUMP_DISTANCE: f64 = 1e-2;
+
+/// Whether every system-period distance of `x` is below the one before
+/// (by 0.1 %): the points contract towards one point of the map.
+fn contracting(x: &[[f64; 6]; FIT_POINTS]) -> bool {
+    let d: [f64; FIT_POINTS - 1] = std::array::from_fn(|i| rel_dist(&x[i + 1], &x[i]));
+    d.windows(2).all(|w| w[1] <= 0.999 * w[0])
+}
+
+/// The automatic transient's expected length with extrapolation, `Tp`
+/// (for the work estimates of `analysis::budget`): about three jumps,
+/// each from [`FIT_POINTS`] system periods and each cutting the distance
+/// to the orbit by about two of the six decades of the default tolerance
+/// (as measured on the shipped designs), then the residual test's two
+/// blocks and one lag. `sys_tp` is the system period in `Tp`, `stride`
+/// whether the test reads one point per mesh period ([`Schedule::new`]).
+pub(crate) fn expected_extrapolated_tp(sys_tp: u64, stride: bool) -> u64 {
+    let chunk = if stride { 1 } else { sys_tp };
+    EXPECTED_JUMPS * FIT_POINTS as u64 * sys_tp + 2 * BLOCK as u64 * chunk + sys_tp
+}
+
+/// Jumps of a typical extrapolated transient ([`expected_extrapolated_tp`]).
+const EXPECTED_JUMPS: u64 = 3;
+
+/// Largest number of extrapolations ([`super::accel`]) per transient.
+const MAX_JUMPS: u32 = 4;
 
 /// The transient of one run: its Poincare points and convergence estimate.
 pub(crate) struct TransientState {
@@ -107,18 +151,33 @@ pub(crate) struct TransientState {
     res: f64,
     res_p: usize,
     done_tp: u64,
+    /// The newest whole-system-period points since the start or the last
+    /// extrapolation, oldest first (`sys_n` of them).
+    sys: Box<[[f64; 6]; FIT_POINTS]>,
+    sys_n: usize,
+    jumps: u32,
+    /// The transient does not stop on its linear estimate before this
+    /// (`Tp`): after an extrapolation, the residual test needs its blocks
+    /// of points again.
+    hold_tp: u64,
 }
 
 impl TransientState {
     /// A transient starting from `y0`.
     pub(crate) fn new(s: &Schedule, y0: &[f64; 6]) -> Self {
-        let mut points = ResidualTracker::new(s.max_p, s.rho, s.stride);
+        let mut points = ResidualTracker::new(s.max_p, s.rho, s.stride, s.floor());
         points.push(y0, true);
+        let mut sys = Box::new([[0.0; 6]; FIT_POINTS]);
+        sys[0] = *y0;
         TransientState {
             points,
             res: f64::INFINITY,
             res_p: 0,
             done_tp: 0,
+            sys,
+            sys_n: 1,
+            jumps: 0,
+            hold_tp: 0,
         }
     }
 
@@ -128,7 +187,7 @@ impl TransientState {
             return false;
         }
         let whole = self.done_tp.is_multiple_of(s.sys_tp);
-        if whole && self.done_tp >= s.target_tp && !self.res.is_finite() {
+        if whole && self.done_tp >= s.target_tp.max(self.hold_tp) && !self.res.is_finite() {
             return false;
         }
         !(whole && s.auto && self.res <= s.tol)
@@ -136,7 +195,14 @@ impl TransientState {
 
     /// Record the state `y` at the end of a chunk. A fixed transient never
     /// stops on its residual, so only its final residual is evaluated.
-    pub(crate) fn push(&mut self, s: &Schedule, y: &[f64; 6]) {
+    /// Returns the state to go on from instead of `y` when the automatic
+    /// transient extrapolates to its limit ([`super::accel`]): at a whole
+    /// system period, not yet converged, from [`FIT_POINTS`] system-period
+    /// points since the start or the last extrapolation, at most
+    /// [`MAX_JUMPS`] times, and only where the cap leaves the residual
+    /// test room to certify the new start (two blocks of points and the
+    /// lags; the stop on the linear estimate waits for them too).
+    pub(crate) fn push(&mut self, s: &Schedule, y: &[f64; 6]) -> Option<[f64; 6]> {
         self.done_tp += s.chunk_tp;
         // A fixed transient evaluates its residual once, at its end, on the
         // distances of its last 2 BLOCK points only.
@@ -145,6 +211,48 @@ impl TransientState {
         if s.auto || self.done_tp >= s.cap_tp {
             (self.res, self.res_p) = self.points.residual();
         }
+        if !(s.auto && s.extrapolate && self.done_tp.is_multiple_of(s.sys_tp)) {
+            return None;
+        }
+        if self.sys_n == FIT_POINTS {
+            self.sys.rotate_left(1);
+            self.sys_n -= 1;
+        }
+        self.sys[self.sys_n] = *y;
+        self.sys_n += 1;
+        // Room to certify a new start: two blocks and the longest lag.
+        let certify_tp = (2 * BLOCK as u64 * s.chunk_tp) + s.max_p as u64 * s.sys_tp;
+        // Only once the points contract, each system-period distance below
+        // the one before or the residual test seeing them contract towards
+        // an orbit of one system period, and close to it: not while the
+        // state is still swinging over from another branch, where a fit
+        // of the first points once aimed at the orbit that had just
+        // vanished (the run-up of the spur reducer at Omega1 = 0.3632).
+        let approaching = contracting(&self.sys) || (self.res.is_finite() && self.res_p == 1);
+        if self.res <= s.tol
+            || self.sys_n < FIT_POINTS
+            || !approaching
+            || self.jumps >= MAX_JUMPS
+            || self.done_tp + certify_tp > s.cap_tp
+        {
+            return None;
+        }
+        // The residual test's bound on the distance to the limit, from the
+        // newest system-period distance and the linear contraction.
+        let d = rel_dist(&self.sys[FIT_POINTS - 1], &self.sys[FIT_POINTS - 2]);
+        let near = d <= MAX_JUMP_DISTANCE && s.rho < 1.0;
+        if !near {
+            return None;
+        }
+        let x = extrapolate(&self.sys, d / (1.0 - s.rho))?;
+        self.jumps += 1;
+        self.points = ResidualTracker::new(s.max_p, s.rho, s.stride, s.floor());
+        self.points.push(&x, true);
+        (self.res, self.res_p) = (f64::INFINITY, 0);
+        self.sys[0] = x;
+        self.sys_n = 1;
+        self.hold_tp = self.done_tp + certify_tp;
+        Some(x)
     }
 
     /// The report of the finished transient.
