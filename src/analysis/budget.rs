@@ -293,11 +293,8 @@ impl SimWork {
                 // An extrapolating transient jumps to its limit (docs/model.md
                 // section 22) once its points contract.
                 let expected = if settings.extrapolate_transient {
-                    let sys = plan.sys_tp as u64;
-                    let stride = settings.periodic_window && sys >= 3;
-                    expected.min(plan.whole_systems(
-                        crate::analysis::response::expected_extrapolated_tp(sys, stride),
-                    ))
+                    let schedule = crate::analysis::response::Schedule::new(plan, settings, omega1);
+                    expected.min(plan.whole_systems(schedule.expected_extrapolated_tp()))
                 } else {
                     expected
                 };

@@ -32,7 +32,7 @@ pub use plan::Plan;
 pub use reference::{Reference, Windows, simulate_reference};
 pub(crate) use stepper::check_finite;
 pub(crate) use table::Tabulated;
-pub(crate) use transient::{Schedule, TransientState, expected_extrapolated_tp};
+pub(crate) use transient::{Schedule, TransientState};
 pub(crate) use window::{Moments, Observables, WindowEnd, WindowSums, response_of};
 
 use crate::error::{Error, Result};

@@ -44,6 +44,18 @@ impl Schedule {
         self.sys_tp
     }
 
+    /// The automatic transient's expected length with extrapolation, `Tp`
+    /// (for the work estimates of `analysis::budget`): about three jumps,
+    /// each from [`FIT_POINTS`] system periods and each cutting the
+    /// distance to the orbit by about two of the six decades of the default
+    /// tolerance (as measured on the shipped designs), then the residual
+    /// test's two blocks of chunks and one lag.
+    pub(crate) fn expected_extrapolated_tp(&self) -> u64 {
+        EXPECTED_JUMPS * FIT_POINTS as u64 * self.sys_tp
+            + 2 * BLOCK as u64 * self.chunk_tp
+            + self.sys_tp
+    }
+
     /// The residual test's rounding floor.
     fn floor(&self) -> f64 {
         if self.extrapolate {
@@ -127,19 +139,8 @@ fn contracting(x: &[[f64; 6]; FIT_POINTS]) -> bool {
     d.windows(2).all(|w| w[1] <= 0.999 * w[0])
 }
 
-/// The automatic transient's expected length with extrapolation, `Tp`
-/// (for the work estimates of `analysis::budget`): about three jumps,
-/// each from [`FIT_POINTS`] system periods and each cutting the distance
-/// to the orbit by about two of the six decades of the default tolerance
-/// (as measured on the shipped designs), then the residual test's two
-/// blocks and one lag. `sys_tp` is the system period in `Tp`, `stride`
-/// whether the test reads one point per mesh period ([`Schedule::new`]).
-pub(crate) fn expected_extrapolated_tp(sys_tp: u64, stride: bool) -> u64 {
-    let chunk = if stride { 1 } else { sys_tp };
-    EXPECTED_JUMPS * FIT_POINTS as u64 * sys_tp + 2 * BLOCK as u64 * chunk + sys_tp
-}
-
-/// Jumps of a typical extrapolated transient ([`expected_extrapolated_tp`]).
+/// Jumps of a typical extrapolated transient
+/// ([`Schedule::expected_extrapolated_tp`]).
 const EXPECTED_JUMPS: u64 = 3;
 
 /// Largest number of extrapolations ([`super::accel`]) per transient.
@@ -211,7 +212,7 @@ impl TransientState {
         if s.auto || self.done_tp >= s.cap_tp {
             (self.res, self.res_p) = self.points.residual();
         }
-        if !(s.auto && s.extrapolate && self.done_tp.is_multiple_of(s.sys_tp)) {
+        if !(s.extrapolate && self.done_tp.is_multiple_of(s.sys_tp)) {
             return None;
         }
         if self.sys_n == FIT_POINTS {
