@@ -155,6 +155,10 @@ pub struct ContactLaw {
     offsets: Vec<f64>,
     y_mm: Vec<f64>,
     flanks: [FlankLaw; 2],
+    /// The coast flank has the drive flank's separations (no gear of the
+    /// stage has coast modifications of its own): its contacts are the
+    /// drive flank's, bit for bit.
+    flanks_alike: bool,
     profiles: [ActiveProfile; 2],
     /// `T1 A`, `T1 T2` and `p_bt`, mm.
     approach_start_mm: f64,
@@ -258,6 +262,7 @@ impl ContactLaw {
             eps_beta,
             n_slices: n,
             slice_count_converged: true,
+            flanks_alike: stage.flanks.iter().all(|f| f.coast.is_none()),
             dy_mm: b / n as f64,
             offsets: slice_phase_offsets(eps_beta, n),
             y_mm,
@@ -522,6 +527,13 @@ impl ContactLaw {
             .map(|c| c.stiffness_n_per_m * (v - c.separation_m).max(0.0))
             .sum();
         Ok(flank.sign() * w)
+    }
+
+    /// Whether the coast flank's separations are the drive flank's (built
+    /// from the same modifications): then both flanks have the same
+    /// contacts and segments.
+    pub(super) fn flanks_alike(&self) -> bool {
+        self.flanks_alike
     }
 
     /// Fills `ws.contacts` (sorted by separation, then pair and slice) and

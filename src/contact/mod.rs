@@ -32,7 +32,7 @@ pub use modification::{
     EndRelief, FlankModification, GearFlanks, ProfileForm, Relief, ReliefShape, ReliefStart,
 };
 pub use path::PathStiffness;
-pub use pieces::{Piece, piece_force_n};
+pub use pieces::{FlankRequests, Piece, piece_force_n};
 pub use quasi_static::{
     FaceLoad, HarrisPoint, LoadShare, QuasiStatic, QuasiStaticSettings, harris_map, quasi_static,
 };

@@ -94,20 +94,36 @@ impl ContactLaw {
         outs: &mut [Vec<Piece>],
         errors: &mut [f64],
     ) -> Result<()> {
-        if outs.len() != requests.len() || errors.len() != requests.len() {
-            return Err(Error::invalid(
-                "outs, errors",
-                format!("{} / {}", outs.len(), errors.len()),
-                format!("one per request ({})", requests.len()),
-            ));
-        }
-        for &(p, w) in requests {
-            check_request(flank, p, w)?;
-        }
+        let fits = FlankRequests {
+            requests,
+            outs,
+            errors,
+        };
+        fits.check(flank)?;
         self.segments_into(psi, flank, ws)?;
-        for ((&(p, w), out), e) in requests.iter().zip(outs).zip(errors) {
-            *e = select(ws, flank, p, w, out);
+        fits.select(ws, flank);
+        Ok(())
+    }
+
+    /// [`ContactLaw::pieces_many_into`] of both flanks at one phase: the
+    /// same fits, bit for bit, with the contacts sorted once for both when
+    /// the coast flank has the drive flank's separations (no coast
+    /// modifications of its own), else once per flank.
+    pub fn pieces_flanks_into(
+        &self,
+        psi: f64,
+        drive: FlankRequests<'_>,
+        coast: FlankRequests<'_>,
+        ws: &mut Workspace,
+    ) -> Result<()> {
+        drive.check(Flank::Drive)?;
+        coast.check(Flank::Coast)?;
+        self.segments_into(psi, Flank::Drive, ws)?;
+        drive.select(ws, Flank::Drive);
+        if !self.flanks_alike() {
+            self.segments_into(psi, Flank::Coast, ws)?;
         }
+        coast.select(ws, Flank::Coast);
         Ok(())
     }
 
@@ -123,6 +139,43 @@ impl ContactLaw {
         let (mut ws, mut out) = (Workspace::default(), Vec::new());
         let e = self.pieces_into(psi, flank, p, static_force_n, &mut ws, &mut out)?;
         Ok((out, e))
+    }
+}
+
+/// One flank's requests `(p, static force N)` of
+/// [`ContactLaw::pieces_flanks_into`] and where their fits go: `outs[i]`
+/// and `errors[i]` for `requests[i]` (as long as `requests`).
+pub struct FlankRequests<'a> {
+    /// Piece counts and static forces, as [`ContactLaw::pieces_into`]'s.
+    pub requests: &'a [(usize, Option<f64>)],
+    /// The pieces of each request.
+    pub outs: &'a mut [Vec<Piece>],
+    /// The largest force error of each request, N.
+    pub errors: &'a mut [f64],
+}
+
+impl FlankRequests<'_> {
+    /// The buffer lengths and every request's checks.
+    fn check(&self, flank: Flank) -> Result<()> {
+        let n = self.requests.len();
+        if self.outs.len() != n || self.errors.len() != n {
+            return Err(Error::invalid(
+                "outs, errors",
+                format!("{} / {}", self.outs.len(), self.errors.len()),
+                format!("one per request ({n})"),
+            ));
+        }
+        for &(p, w) in self.requests {
+            check_request(flank, p, w)?;
+        }
+        Ok(())
+    }
+
+    /// Every request's fit from the segments in `ws`.
+    fn select(self, ws: &mut Workspace, flank: Flank) {
+        for ((&(p, w), out), e) in self.requests.iter().zip(self.outs).zip(self.errors) {
+            *e = select(ws, flank, p, w, out);
+        }
     }
 }
 
@@ -235,6 +288,14 @@ fn greedy_scan(segs: &[Segment], chosen: &mut Vec<usize>, p: usize, prune: bool)
 /// leaves the smallest largest error, the first one in index order among
 /// equals: `(error, segment, gap)`, `(inf, 0, 0)` when the range has none.
 /// `top` is the largest gap error (of gap `top_at`), `second` the next.
+///
+/// A candidate's error is `max(left, right, others)`, `others` the largest
+/// error of the gaps it leaves alone; only a candidate below the best so far
+/// can replace it, so a candidate whose `others` or `left` already reaches
+/// the best is passed over without the rest (the same choice as evaluating
+/// every term, [`best_candidate_reference`] in the tests). The crossings of
+/// neighbouring candidates lie close together, so each side's segment
+/// search starts where the previous candidate's ended ([`gap_error_from`]).
 fn best_candidate(
     segs: &[Segment],
     chosen: &[usize],
@@ -244,6 +305,7 @@ fn best_candidate(
     second: f64,
 ) -> (f64, usize, usize) {
     let mut best = (f64::INFINITY, 0usize, 0usize);
+    let (mut left_hint, mut right_hint) = (0, 0);
     // Gap index of candidate i: chosen entries below i.
     let mut g = chosen.partition_point(|&c| c < range.start);
     for i in range {
@@ -251,19 +313,77 @@ fn best_candidate(
             g += 1;
             continue;
         }
-        let left = if g == 0 { None } else { Some(chosen[g - 1]) };
-        let new = if g < chosen.len() {
-            gap_error(segs, left, i).max(gap_error(segs, Some(i), chosen[g]))
-        } else {
-            gap_error(segs, left, i).max(tail_error(segs, i))
-        };
         let others = if g == top_at { second } else { top };
-        let e = new.max(others);
+        if others >= best.0 {
+            continue;
+        }
+        let left = if g == 0 { None } else { Some(chosen[g - 1]) };
+        let l = gap_error_from(segs, left, i, &mut left_hint);
+        if l >= best.0 {
+            continue;
+        }
+        let r = if g < chosen.len() {
+            gap_error_from(segs, Some(i), chosen[g], &mut right_hint)
+        } else {
+            tail_error(segs, i)
+        };
+        let e = l.max(r).max(others);
         if e < best.0 {
             best = (e, i, g);
         }
     }
     best
+}
+
+/// [`gap_error`], the segment containing the crossing searched from
+/// `hint`, the partition point the previous search of this side found (0
+/// before the first), which it then holds: the same segment, so the same
+/// bits.
+fn gap_error_from(segs: &[Segment], a: Option<usize>, c: usize, hint: &mut usize) -> f64 {
+    let lo_index = a.map_or(0, |a| a + 1);
+    if lo_index == c {
+        return 0.0; // adjacent: they meet on the breakpoint
+    }
+    let (sa, ia) = a.map_or((0.0, 0.0), |a| (segs[a].slope, segs[a].intercept));
+    let (sc, ic) = (segs[c].slope, segs[c].intercept);
+    let x = ((ia - ic) / (sc - sa)).clamp(segs[lo_index].start, segs[c].start);
+    let w = if x >= segs[lo_index].start && x <= segs[c].start {
+        let k = partition_near(&segs[..=c], lo_index, *hint, x);
+        *hint = k;
+        segs[k - 1].slope * x + segs[k - 1].intercept
+    } else {
+        force_at(segs, x)
+    };
+    (w - (sa * x + ia).max(sc * x + ic)).max(0.0)
+}
+
+/// The partition point of `segs[lo..]` by `start <= x` (an index in `lo..=
+/// segs.len()`, `segs[lo].start <= x` given), searched from `guess`: a few
+/// steps either way, then by bisection of what is left. The starts ascend
+/// strictly, so the point is the one `partition_point` finds.
+fn partition_near(segs: &[Segment], lo: usize, guess: usize, x: f64) -> usize {
+    const WALK: usize = 8;
+    let n = segs.len();
+    let mut k = guess.clamp(lo + 1, n);
+    if segs[k - 1].start <= x {
+        // The point is at k or beyond.
+        for _ in 0..WALK {
+            if k == n || segs[k].start > x {
+                return k;
+            }
+            k += 1;
+        }
+        k + segs[k..].partition_point(|s| s.start <= x)
+    } else {
+        // The point is below k (and above lo, since segs[lo].start <= x).
+        for _ in 0..WALK {
+            k -= 1;
+            if segs[k - 1].start <= x {
+                return k;
+            }
+        }
+        lo + 1 + segs[lo + 1..k].partition_point(|s| s.start <= x)
+    }
 }
 
 /// Error of gap `g` of `chosen`: `g = 0` before the first kept segment,
@@ -320,6 +440,122 @@ fn force_at(segs: &[Segment], v: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::contact::tests::helical_law;
+
+    /// [`best_candidate`] as first written: every term of every candidate,
+    /// each crossing's segment by bisection ([`gap_error`]).
+    fn best_candidate_reference(
+        segs: &[Segment],
+        chosen: &[usize],
+        range: std::ops::Range<usize>,
+        top: f64,
+        top_at: usize,
+        second: f64,
+    ) -> (f64, usize, usize) {
+        let mut best = (f64::INFINITY, 0usize, 0usize);
+        let mut g = chosen.partition_point(|&c| c < range.start);
+        for i in range {
+            if g < chosen.len() && chosen[g] == i {
+                g += 1;
+                continue;
+            }
+            let left = if g == 0 { None } else { Some(chosen[g - 1]) };
+            let new = if g < chosen.len() {
+                gap_error(segs, left, i).max(gap_error(segs, Some(i), chosen[g]))
+            } else {
+                gap_error(segs, left, i).max(tail_error(segs, i))
+            };
+            let others = if g == top_at { second } else { top };
+            let e = new.max(others);
+            if e < best.0 {
+                best = (e, i, g);
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn the_candidate_scan_is_the_reference_scan() {
+        // Every phase of a helical, relieved law, both flanks, kept sets of
+        // 1-4 segments at spread positions, every gap as the largest and the
+        // whole range: the same candidate, error and gap, to the bit.
+        let law = helical_law();
+        let mut ws = Workspace::default();
+        let mut compared = 0;
+        for k in 0..200 {
+            let psi = k as f64 / 200.0;
+            for flank in [Flank::Drive, Flank::Coast] {
+                law.segments_into(psi, flank, &mut ws).unwrap();
+                let segs = &ws.segments;
+                let m = segs.len();
+                if m < 4 {
+                    continue;
+                }
+                for kept in 1..=4usize.min(m - 1) {
+                    let mut chosen: Vec<usize> = (1..=kept).map(|j| j * (m - 1) / kept).collect();
+                    chosen.dedup();
+                    let errs: Vec<f64> = (0..=chosen.len())
+                        .map(|g| gap_of(segs, &chosen, g))
+                        .collect();
+                    for top_at in 0..errs.len() {
+                        let top = errs[top_at];
+                        let second = errs
+                            .iter()
+                            .enumerate()
+                            .filter(|&(g, _)| g != top_at)
+                            .map(|(_, &e)| e)
+                            .fold(0.0, f64::max);
+                        let lo = if top_at == 0 {
+                            0
+                        } else {
+                            chosen[top_at - 1] + 1
+                        };
+                        let hi = chosen.get(top_at).copied().unwrap_or(m);
+                        for range in [lo..hi, 0..m] {
+                            let a =
+                                best_candidate(segs, &chosen, range.clone(), top, top_at, second);
+                            let b =
+                                best_candidate_reference(segs, &chosen, range, top, top_at, second);
+                            assert_eq!(
+                                (a.0.to_bits(), a.1, a.2),
+                                (b.0.to_bits(), b.1, b.2),
+                                "psi {psi}"
+                            );
+                            compared += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(compared > 2000, "{compared}");
+    }
+
+    #[test]
+    fn the_near_partition_is_the_partition_point() {
+        let law = helical_law();
+        let mut ws = Workspace::default();
+        law.segments_into(0.3, Flank::Drive, &mut ws).unwrap();
+        let segs = &ws.segments;
+        let m = segs.len();
+        assert!(m > 20, "{m}");
+        for lo in [0, 1, m / 2, m - 2] {
+            for j in lo..m {
+                // Between starts, on a start, beyond the last.
+                for x in [
+                    segs[j].start,
+                    0.5 * (segs[j].start + segs.get(j + 1).map_or(1.0, |s| s.start)),
+                ] {
+                    let want = lo + segs[lo..].partition_point(|s| s.start <= x);
+                    for guess in [0, lo, lo + 1, j, j + 1, (j + 9).min(m), m, m + 5] {
+                        assert_eq!(
+                            partition_near(segs, lo, guess, x),
+                            want,
+                            "lo {lo} j {j} guess {guess}"
+                        );
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn the_pruned_greedy_is_the_full_scan() {

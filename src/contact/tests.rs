@@ -854,3 +854,79 @@ fn pieces_of_several_requests_are_those_of_each_alone() {
         .is_err()
     );
 }
+
+#[test]
+fn both_flanks_at_once_are_each_flank_alone() {
+    // The helical, relieved law (coast = drive: one sort for both flanks),
+    // the same with the coast flank given equal to the drive flank and with
+    // a coast flank of its own (a sort per flank): every phase's fits of
+    // both flanks together equal each flank's alone, to the bit.
+    let alike = helical_law();
+    let drive = alike.stage().flanks[0].drive;
+    let own = FlankModification {
+        crowning_um: 9.0,
+        ..drive
+    };
+    let given = alike
+        .with_flanks(
+            [GearFlanks {
+                drive,
+                coast: Some(drive),
+            }; 2],
+        )
+        .unwrap();
+    let differs = alike
+        .with_flanks(
+            [GearFlanks {
+                drive,
+                coast: Some(own),
+            }; 2],
+        )
+        .unwrap();
+    assert!(alike.flanks_alike() && !given.flanks_alike() && !differs.flanks_alike());
+    let w = alike.static_mesh_force_n(150.0).unwrap();
+    let drive_req = [(4, Some(w)), (2, Some(0.5 * w)), (1, Some(w))];
+    let coast_req = [(2, None), (1, None)];
+    let mut ws = Workspace::default();
+    let mut coast_differs = false;
+    for law in [&alike, &given, &differs] {
+        for k in 0..120 {
+            let psi = k as f64 / 120.0;
+            let (mut d, mut c) = (vec![Vec::new(); 3], vec![Vec::new(); 2]);
+            let (mut de, mut ce) = ([0.0; 3], [0.0; 2]);
+            law.pieces_flanks_into(
+                psi,
+                FlankRequests {
+                    requests: &drive_req,
+                    outs: &mut d,
+                    errors: &mut de,
+                },
+                FlankRequests {
+                    requests: &coast_req,
+                    outs: &mut c,
+                    errors: &mut ce,
+                },
+                &mut ws,
+            )
+            .unwrap();
+            let (mut d1, mut c1) = (vec![Vec::new(); 3], vec![Vec::new(); 2]);
+            let (mut de1, mut ce1) = ([0.0; 3], [0.0; 2]);
+            law.pieces_many_into(psi, Flank::Drive, &drive_req, &mut ws, &mut d1, &mut de1)
+                .unwrap();
+            law.pieces_many_into(psi, Flank::Coast, &coast_req, &mut ws, &mut c1, &mut ce1)
+                .unwrap();
+            assert_eq!((&d, &c), (&d1, &c1), "psi {psi}");
+            assert_eq!(de.map(f64::to_bits), de1.map(f64::to_bits));
+            assert_eq!(ce.map(f64::to_bits), ce1.map(f64::to_bits));
+            if std::ptr::eq(law, &differs) {
+                let (mut a, mut ae) = (vec![Vec::new(); 2], [0.0; 2]);
+                alike
+                    .pieces_many_into(psi, Flank::Coast, &coast_req, &mut ws, &mut a, &mut ae)
+                    .unwrap();
+                coast_differs |= a != c;
+            }
+        }
+    }
+    // The coast flank of its own was fitted from its own contacts.
+    assert!(coast_differs);
+}

@@ -12,8 +12,8 @@
 
 use super::pieces::{MIN_LAW_GRID, PieceLaw, StagePieces};
 use crate::contact::{
-    ContactLaw, ContactStage, Flank, FlankModification, GearFlanks, Piece, ProfileForm, SliceCount,
-    Workspace,
+    ContactLaw, ContactStage, FlankModification, FlankRequests, GearFlanks, Piece, ProfileForm,
+    SliceCount, Workspace,
 };
 use crate::error::{Error, Result};
 use crate::geometry::Mesh;
@@ -325,19 +325,16 @@ struct FlankFits {
 }
 
 impl FlankFits {
-    /// Fits every request at `psi` on `flank` (one sort of the contacts).
-    fn fit(&mut self, law: &ContactLaw, psi: f64, flank: Flank, ws: &mut Workspace) -> Result<()> {
+    /// The requests and their buffers (grown to the requests' count).
+    fn requests(&mut self) -> FlankRequests<'_> {
         let n = self.requests.len();
         self.out.resize_with(n, Vec::new);
         self.err.resize(n, 0.0);
-        law.pieces_many_into(
-            psi,
-            flank,
-            &self.requests,
-            ws,
-            &mut self.out[..n],
-            &mut self.err[..n],
-        )
+        FlankRequests {
+            requests: &self.requests,
+            outs: &mut self.out[..n],
+            errors: &mut self.err[..n],
+        }
     }
 }
 
@@ -371,8 +368,7 @@ fn many_fits(
             sc.coast.requests.push((w[1], None));
         }
     }
-    sc.drive.fit(law, psi, Flank::Drive, &mut sc.ws)?;
-    sc.coast.fit(law, psi, Flank::Coast, &mut sc.ws)
+    law.pieces_flanks_into(psi, sc.drive.requests(), sc.coast.requests(), &mut sc.ws)
 }
 
 /// The index in `sc.coast` of coast piece count `q`.
