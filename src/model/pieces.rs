@@ -318,6 +318,31 @@ impl StagePieces {
         k as usize
     }
 
+    /// Asks the cache for grid point `k`'s pieces ahead of a [`Self::fill`]
+    /// (no effect on any value; none off x86-64). A table walks stage 2's
+    /// grid with a stride of many rows, a stream the hardware prefetchers
+    /// lose at every page, so each row would wait for memory.
+    #[inline(always)]
+    pub fn prefetch(&self, k: usize) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+            let d = self.drive.as_ptr().wrapping_add(k * self.drive_count);
+            let c = self.coast.as_ptr().wrapping_add(k * self.coast_count);
+            // A drive row of 4 pieces may straddle two cache lines.
+            let d_end = d.wrapping_add(self.drive_count.saturating_sub(1));
+            // SAFETY: a prefetch only hints the cache and never faults, at
+            // any address; SSE is part of the x86-64 baseline.
+            unsafe {
+                _mm_prefetch::<_MM_HINT_T0>(d.cast());
+                _mm_prefetch::<_MM_HINT_T0>(d_end.cast());
+                _mm_prefetch::<_MM_HINT_T0>(c.cast());
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = k;
+    }
+
     /// The drive and coast pieces at grid point `k`, into `drive` and
     /// `coast` (padded with copies of the last piece).
     #[inline]
@@ -328,12 +353,20 @@ impl StagePieces {
         coast: &mut [[f64; 2]; Q],
     ) {
         let d = &self.drive[k * self.drive_count..(k + 1) * self.drive_count];
-        for (i, slot) in drive.iter_mut().enumerate() {
-            *slot = d[i.min(d.len() - 1)];
+        if d.len() == P {
+            drive.copy_from_slice(d);
+        } else {
+            for (i, slot) in drive.iter_mut().enumerate() {
+                *slot = d[i.min(d.len() - 1)];
+            }
         }
         let c = &self.coast[k * self.coast_count..(k + 1) * self.coast_count];
-        for (i, slot) in coast.iter_mut().enumerate() {
-            *slot = c[i.min(c.len() - 1)];
+        if c.len() == Q {
+            coast.copy_from_slice(c);
+        } else {
+            for (i, slot) in coast.iter_mut().enumerate() {
+                *slot = c[i.min(c.len() - 1)];
+            }
         }
     }
 }

@@ -102,11 +102,16 @@ impl<const P: usize, const Q: usize> Tabulated for PieceRow<P, Q> {
             coast: [[[0.0; 2]; Q]; 2],
             load,
         };
+        // psi2 = (j z3 mod M) / M - phi2, M = 2 N_p z2 (exact integers).
+        let k2_of = |j: u64| law.stages[1].index(((j * z3) % big_m) as f64 / big_m as f64 - phi2);
+        // Rows this far ahead are asked for while the current one is copied.
+        const AHEAD: u64 = 16;
         for j in 0..len {
             let k1 = shared[(j % half_steps) as usize];
-            // psi2 = (j z3 mod M) / M - phi2, M = 2 N_p z2 (exact integers).
-            let psi2 = ((j * z3) % big_m) as f64 / big_m as f64 - phi2;
-            let k2 = law.stages[1].index(psi2);
+            let k2 = k2_of(j);
+            if j + AHEAD < len {
+                law.stages[1].prefetch(k2_of(j + AHEAD));
+            }
             let [d1, d2] = &mut row.drive;
             let [c1, c2] = &mut row.coast;
             law.stages[0].fill(k1, d1, c1);
