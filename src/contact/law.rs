@@ -112,6 +112,33 @@ pub struct Workspace {
     pub(super) chosen: Vec<usize>,
 }
 
+/// The contacts of one flank of a law at `n` phases with their profile
+/// waviness terms ([`ContactLaw::form_cache`]).
+#[derive(Debug, Clone)]
+pub(super) struct FormCache {
+    flank: Flank,
+    n: usize,
+    n_slices: usize,
+    /// [`ContactLaw::geometry_bits`] of the law it was built from.
+    geometry: [u64; 6],
+    /// Its path stiffness table.
+    path: Arc<PathStiffness>,
+    /// The flank's profile separations the terms are of.
+    profile: [ProfileSeparation; 2],
+    contacts: Vec<Contact>,
+    /// `[pinion, wheel]` waviness per contact, m.
+    forms: Vec<[f64; 2]>,
+    /// `contacts[offsets[i]..offsets[i + 1]]` are those of phase `i / n`.
+    offsets: Vec<usize>,
+}
+
+impl FormCache {
+    /// Whether it holds `flank` at the phases `i / n`.
+    pub(super) fn covers(&self, flank: Flank, n: usize) -> bool {
+        self.flank == flank && self.n == n
+    }
+}
+
 /// One affine segment of the force on one flank, in the flank's own
 /// approach `v` (`u` on the drive flank, `-u` on the coast flank, m): for
 /// `v` from `start` to the next segment's start the force magnitude is
@@ -483,6 +510,90 @@ impl ContactLaw {
             }
         }
         Ok(())
+    }
+
+    /// The contacts of `flank` at the phases `i / n` (`i < n`) with each
+    /// one's profile waviness terms of `[pinion, wheel]` (m), for a search
+    /// that evaluates many laws of this geometry that differ only in their
+    /// reliefs ([`ContactLaw::contacts_from`]).
+    pub(super) fn form_cache(&self, flank: Flank, n: usize) -> Result<FormCache> {
+        let f = &self.flanks[flank.index()];
+        let mut cache = FormCache {
+            flank,
+            n,
+            n_slices: self.n_slices,
+            geometry: self.geometry_bits(),
+            path: Arc::clone(&self.path),
+            profile: f.profile,
+            contacts: Vec::new(),
+            forms: Vec::new(),
+            offsets: Vec::with_capacity(n + 1),
+        };
+        cache.offsets.push(0);
+        let mut buf = Vec::new();
+        for i in 0..n {
+            self.contacts_into(i as f64 / n as f64, flank, &mut buf)?;
+            for c in &buf {
+                let [xi1, xi2] = self.roll_lengths_mm(c.roll);
+                cache
+                    .forms
+                    .push([f.profile[0].form_at(xi1), f.profile[1].form_at(xi2)]);
+            }
+            cache.contacts.extend_from_slice(&buf);
+            cache.offsets.push(cache.contacts.len());
+        }
+        Ok(cache)
+    }
+
+    /// [`ContactLaw::contacts_into`] at phase `i / cache.n` from `cache`
+    /// (of a law of the same geometry and slice count, whose flank has the
+    /// same waviness as this one's): the same contacts, bit for bit, with
+    /// this law's separations, and no cosine. Another waviness, slice count
+    /// or flank computes them afresh.
+    pub(super) fn contacts_from(
+        &self,
+        cache: &FormCache,
+        i: usize,
+        out: &mut Vec<Contact>,
+    ) -> Result<()> {
+        let f = &self.flanks[cache.flank.index()];
+        let same = cache.n_slices == self.n_slices
+            && cache.geometry == self.geometry_bits()
+            && Arc::ptr_eq(&cache.path, &self.path)
+            && (0..2).all(|g| f.profile[g].same_form(&cache.profile[g]));
+        if !same || i >= cache.n {
+            return self.contacts_into(i as f64 / cache.n as f64, cache.flank, out);
+        }
+        out.clear();
+        let range = cache.offsets[i]..cache.offsets[i + 1];
+        for (c, forms) in cache.contacts[range.clone()]
+            .iter()
+            .zip(&cache.forms[range])
+        {
+            let [xi1, xi2] = self.roll_lengths_mm(c.roll);
+            out.push(Contact {
+                separation_m: f.profile[0].at_with_form(xi1, forms[0])
+                    + f.profile[1].at_with_form(xi2, forms[1])
+                    + f.lead_m[c.slice],
+                ..*c
+            });
+        }
+        Ok(())
+    }
+
+    /// What the contacts' rolls and stiffnesses depend on besides the
+    /// path stiffness and the slice count: `eps_alpha`, `eps_beta`, the
+    /// slice width and the roll-length mapping (bits).
+    fn geometry_bits(&self) -> [u64; 6] {
+        [
+            self.eps_alpha,
+            self.eps_beta,
+            self.dy_mm,
+            self.approach_start_mm,
+            self.tangency_mm,
+            self.base_pitch_mm,
+        ]
+        .map(f64::to_bits)
     }
 
     /// Mesh stiffness at `psi` with every contact closed: the sum of the

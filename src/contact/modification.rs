@@ -195,6 +195,22 @@ pub(super) struct ProfileSeparation {
 impl ProfileSeparation {
     /// Separation at roll length `xi_mm`, m (>= 0).
     pub fn at(&self, xi_mm: f64) -> f64 {
+        self.at_with_form(xi_mm, self.form_at(xi_mm))
+    }
+
+    /// The profile form waviness alone at `xi_mm`, m (0 without one): the
+    /// term of [`Self::at`] that takes a cosine.
+    pub fn form_at(&self, xi_mm: f64) -> f64 {
+        match self.form {
+            Some((a, k, sap)) => a * (1.0 - (k * (xi_mm - sap)).cos()),
+            None => 0.0,
+        }
+    }
+
+    /// [`Self::at`] with the waviness term given (`form_m`, the value of
+    /// [`Self::form_at`] there, of this or an equal waviness): the same
+    /// sum in the same order, so the same bits.
+    pub fn at_with_form(&self, xi_mm: f64, form_m: f64) -> f64 {
         let mut s = 0.0;
         if let Some(r) = &self.tip {
             s += r.at(xi_mm - r.start_mm);
@@ -202,10 +218,16 @@ impl ProfileSeparation {
         if let Some(r) = &self.root {
             s += r.at(r.start_mm - xi_mm);
         }
-        if let Some((a, k, sap)) = self.form {
-            s += a * (1.0 - (k * (xi_mm - sap)).cos());
+        if self.form.is_some() {
+            s += form_m;
         }
         s
+    }
+
+    /// Whether `other` has the same waviness (so the same [`Self::form_at`]).
+    pub fn same_form(&self, other: &ProfileSeparation) -> bool {
+        let bits = |f: Option<(f64, f64, f64)>| f.map(|(a, k, s)| [a, k, s].map(f64::to_bits));
+        bits(self.form) == bits(other.form)
     }
 }
 

@@ -11,7 +11,7 @@
 //! (coast, negative), so 0 is rigid contact of unmodified flanks. Results
 //! are sampled at `psi_i = i / psi_samples`.
 
-use super::law::{Contact, ContactLaw, Flank, Segment, Workspace, static_point};
+use super::law::{Contact, ContactLaw, Flank, FormCache, Segment, Workspace, static_point};
 use crate::error::{Error, Result};
 use serde::Serialize;
 
@@ -309,6 +309,20 @@ pub(super) fn te_summaries(
     torques_nm: &[f64],
     n: usize,
 ) -> Result<Vec<HarrisPoint>> {
+    te_summaries_with(law, flank, torques_nm, n, None)
+}
+
+/// [`te_summaries`], the contacts from `cache` when given (of `flank` at
+/// `n` phases of a law of the same geometry, [`ContactLaw::contacts_from`]):
+/// the same results, bit for bit.
+pub(super) fn te_summaries_with(
+    law: &ContactLaw,
+    flank: Flank,
+    torques_nm: &[f64],
+    n: usize,
+    cache: Option<&FormCache>,
+) -> Result<Vec<HarrisPoint>> {
+    let cache = cache.filter(|c| c.covers(flank, n));
     let r_b1 = law.pinion_base_radius_m();
     let (b, sign) = (law.half_backlash_m(), flank.sign());
     let w: Vec<f64> = torques_nm.iter().map(|t| (t / r_b1).abs()).collect();
@@ -317,7 +331,10 @@ pub(super) fn te_summaries(
     let mut ws = Workspace::default();
     for i in 0..n {
         let psi = i as f64 / n as f64;
-        law.contacts_into(psi, flank, &mut ws.contacts)?;
+        match cache {
+            Some(c) => law.contacts_from(c, i, &mut ws.contacts)?,
+            None => law.contacts_into(psi, flank, &mut ws.contacts)?,
+        }
         for (k, &wk) in w.iter().enumerate() {
             let (v, slope) = match newton(&ws.contacts, b, wk, warm[k]) {
                 Some(x) => x,

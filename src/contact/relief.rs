@@ -12,9 +12,10 @@
 //! (`k_pair` over the whole face width), from the highest point of single
 //! contact of each gear, `L = (eps_alpha - 1) p_bt`.
 
+use super::law::FormCache;
 use super::law::{ContactLaw, Flank};
 use super::modification::{MAX_AMOUNT_UM, Relief, ReliefShape, ReliefStart};
-use super::quasi_static::{DEFAULT_PSI_SAMPLES, te_summaries};
+use super::quasi_static::{DEFAULT_PSI_SAMPLES, te_summaries_with};
 use crate::error::{Error, Result};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -141,6 +142,7 @@ pub fn optimal_tip_relief(
         flank,
         torques_nm,
         psi_samples: search.psi_samples,
+        forms: law.form_cache(flank, search.psi_samples)?,
     };
 
     // Coarse grid, in parallel, in input order.
@@ -243,6 +245,9 @@ struct Objective<'a> {
     flank: Flank,
     torques_nm: &'a [f64],
     psi_samples: usize,
+    /// The law's contacts at the samples with their profile waviness, for
+    /// every candidate (a relief changes neither).
+    forms: FormCache,
 }
 
 impl Objective<'_> {
@@ -273,7 +278,13 @@ impl Objective<'_> {
 
     /// The largest loaded TE peak-to-peak of `law` over the torques, um.
     fn worst(&self, law: &ContactLaw) -> Result<f64> {
-        let points = te_summaries(law, self.flank, self.torques_nm, self.psi_samples)?;
+        let points = te_summaries_with(
+            law,
+            self.flank,
+            self.torques_nm,
+            self.psi_samples,
+            Some(&self.forms),
+        )?;
         Ok(points.iter().map(|p| p.te_pp_um).fold(0.0, f64::max))
     }
 

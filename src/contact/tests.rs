@@ -930,3 +930,100 @@ fn both_flanks_at_once_are_each_flank_alone() {
     // The coast flank of its own was fitted from its own contacts.
     assert!(coast_differs);
 }
+
+#[test]
+fn cached_waviness_gives_the_contacts_of_each_relief() {
+    // A helical, crowned law with a profile waviness on both gears (as an
+    // ISO 1328 grade adds): the contacts of laws that differ only in their
+    // tip relief, built from the base law's cached waviness terms, are
+    // those each law computes itself, to the bit; a law with another
+    // waviness or slice count, or another phase count, computes afresh.
+    let wavy = FlankModification {
+        profile_form: Some(ProfileForm {
+            amplitude_um: 2.5,
+            waves: 1.0,
+        }),
+        ..helical_law().stage().flanks[0].drive
+    };
+    let base = helical_law()
+        .with_flanks(
+            [GearFlanks {
+                drive: wavy,
+                coast: None,
+            }; 2],
+        )
+        .unwrap();
+    let n = 90;
+    let cache = base.form_cache(Flank::Drive, n).unwrap();
+    let relieved = |amount_um: f64, form: Option<ProfileForm>| {
+        let drive = FlankModification {
+            tip_relief: Some(Relief {
+                amount_um,
+                start: ReliefStart::RollLengthMm(1.5),
+                shape: ReliefShape::Linear,
+            }),
+            profile_form: form,
+            ..wavy
+        };
+        base.with_flanks([GearFlanks { drive, coast: None }; 2])
+            .unwrap()
+    };
+    let other_form = Some(ProfileForm {
+        amplitude_um: 1.0,
+        waves: 2.0,
+    });
+    let laws = [
+        relieved(4.0, wavy.profile_form),
+        relieved(17.5, wavy.profile_form),
+        relieved(8.0, other_form),
+        base.with_slice_count(31).unwrap(),
+    ];
+    let mut got = Vec::new();
+    for law in &laws {
+        for i in 0..n {
+            law.contacts_from(&cache, i, &mut got).unwrap();
+            let want = law.contacts(i as f64 / n as f64, Flank::Drive).unwrap();
+            assert_eq!(got.len(), want.len());
+            for (a, b) in got.iter().zip(&want) {
+                assert_eq!(
+                    (
+                        a.pair,
+                        a.slice,
+                        a.roll.to_bits(),
+                        a.stiffness_n_per_m.to_bits()
+                    ),
+                    (
+                        b.pair,
+                        b.slice,
+                        b.roll.to_bits(),
+                        b.stiffness_n_per_m.to_bits()
+                    )
+                );
+                assert_eq!(a.separation_m.to_bits(), b.separation_m.to_bits(), "i {i}");
+            }
+        }
+        let torques = [40.0, 150.0];
+        let with =
+            super::quasi_static::te_summaries_with(law, Flank::Drive, &torques, n, Some(&cache));
+        let plain = super::quasi_static::te_summaries(law, Flank::Drive, &torques, n);
+        assert_eq!(with.unwrap(), plain.unwrap());
+        // Another phase count: the cache is not used.
+        let with =
+            super::quasi_static::te_summaries_with(law, Flank::Drive, &torques, 60, Some(&cache));
+        assert_eq!(
+            with.unwrap(),
+            super::quasi_static::te_summaries(law, Flank::Drive, &torques, 60).unwrap()
+        );
+    }
+    // The relief changed the separations the cache was built with.
+    base.contacts_from(&cache, 7, &mut got).unwrap();
+    let mut relieved_contacts = Vec::new();
+    laws[1]
+        .contacts_from(&cache, 7, &mut relieved_contacts)
+        .unwrap();
+    assert!(
+        got.iter()
+            .zip(&relieved_contacts)
+            .any(|(a, b)| a.separation_m != b.separation_m)
+    );
+}
