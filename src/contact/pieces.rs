@@ -340,21 +340,10 @@ fn best_candidate(
 /// before the first), which it then holds: the same segment, so the same
 /// bits.
 fn gap_error_from(segs: &[Segment], a: Option<usize>, c: usize, hint: &mut usize) -> f64 {
-    let lo_index = a.map_or(0, |a| a + 1);
-    if lo_index == c {
-        return 0.0; // adjacent: they meet on the breakpoint
-    }
-    let (sa, ia) = a.map_or((0.0, 0.0), |a| (segs[a].slope, segs[a].intercept));
-    let (sc, ic) = (segs[c].slope, segs[c].intercept);
-    let x = ((ia - ic) / (sc - sa)).clamp(segs[lo_index].start, segs[c].start);
-    let w = if x >= segs[lo_index].start && x <= segs[c].start {
-        let k = partition_near(&segs[..=c], lo_index, *hint, x);
-        *hint = k;
-        segs[k - 1].slope * x + segs[k - 1].intercept
-    } else {
-        force_at(segs, x)
-    };
-    (w - (sa * x + ia).max(sc * x + ic)).max(0.0)
+    gap_error_with(segs, a, c, |head, lo, x| {
+        *hint = partition_near(head, lo, *hint, x);
+        *hint
+    })
 }
 
 /// The partition point of `segs[lo..]` by `start <= x` (an index in `lo..=
@@ -400,6 +389,20 @@ fn gap_of(segs: &[Segment], chosen: &[usize], g: usize) -> f64 {
 /// Largest error between kept line `a` (`None`: the zero line) and kept
 /// segment `c > a`, none kept in between: at their crossing.
 fn gap_error(segs: &[Segment], a: Option<usize>, c: usize) -> f64 {
+    gap_error_with(segs, a, c, |head, lo, x| {
+        lo + head[lo..].partition_point(|s| s.start <= x)
+    })
+}
+
+/// [`gap_error`] with the segment containing the crossing `x` found by
+/// `find(&segs[..=c], lo, x)`: the partition point of `segs[lo..=c]` by
+/// `start <= x`, as an index into `segs`.
+fn gap_error_with(
+    segs: &[Segment],
+    a: Option<usize>,
+    c: usize,
+    find: impl FnOnce(&[Segment], usize, f64) -> usize,
+) -> f64 {
     let lo_index = a.map_or(0, |a| a + 1);
     if lo_index == c {
         return 0.0; // adjacent: they meet on the breakpoint
@@ -410,7 +413,7 @@ fn gap_error(segs: &[Segment], a: Option<usize>, c: usize) -> f64 {
     // `x` lies in [start(lo_index), start(c)] and the starts ascend, so the
     // segment containing it is found among lo_index..=c.
     let w = if x >= segs[lo_index].start && x <= segs[c].start {
-        let k = lo_index + segs[lo_index..=c].partition_point(|s| s.start <= x);
+        let k = find(&segs[..=c], lo_index, x);
         segs[k - 1].slope * x + segs[k - 1].intercept
     } else {
         force_at(segs, x)
@@ -440,6 +443,22 @@ fn force_at(segs: &[Segment], v: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::contact::tests::helical_law;
+
+    /// `f(psi, segments)` at the phases `k / n` of the helical, relieved
+    /// law, both flanks, where they have at least `min` segments.
+    fn each_phase(n: usize, min: usize, mut f: impl FnMut(f64, &[Segment])) {
+        let law = helical_law();
+        let mut ws = Workspace::default();
+        for k in 0..n {
+            let psi = k as f64 / n as f64;
+            for flank in [Flank::Drive, Flank::Coast] {
+                law.segments_into(psi, flank, &mut ws).unwrap();
+                if ws.segments.len() >= min {
+                    f(psi, &ws.segments);
+                }
+            }
+        }
+    }
 
     /// [`best_candidate`] as first written: every term of every candidate,
     /// each crossing's segment by bisection ([`gap_error`]).
@@ -478,54 +497,42 @@ mod tests {
         // Every phase of a helical, relieved law, both flanks, kept sets of
         // 1-4 segments at spread positions, every gap as the largest and the
         // whole range: the same candidate, error and gap, to the bit.
-        let law = helical_law();
-        let mut ws = Workspace::default();
         let mut compared = 0;
-        for k in 0..200 {
-            let psi = k as f64 / 200.0;
-            for flank in [Flank::Drive, Flank::Coast] {
-                law.segments_into(psi, flank, &mut ws).unwrap();
-                let segs = &ws.segments;
-                let m = segs.len();
-                if m < 4 {
-                    continue;
-                }
-                for kept in 1..=4usize.min(m - 1) {
-                    let mut chosen: Vec<usize> = (1..=kept).map(|j| j * (m - 1) / kept).collect();
-                    chosen.dedup();
-                    let errs: Vec<f64> = (0..=chosen.len())
-                        .map(|g| gap_of(segs, &chosen, g))
-                        .collect();
-                    for top_at in 0..errs.len() {
-                        let top = errs[top_at];
-                        let second = errs
-                            .iter()
-                            .enumerate()
-                            .filter(|&(g, _)| g != top_at)
-                            .map(|(_, &e)| e)
-                            .fold(0.0, f64::max);
-                        let lo = if top_at == 0 {
-                            0
-                        } else {
-                            chosen[top_at - 1] + 1
-                        };
-                        let hi = chosen.get(top_at).copied().unwrap_or(m);
-                        for range in [lo..hi, 0..m] {
-                            let a =
-                                best_candidate(segs, &chosen, range.clone(), top, top_at, second);
-                            let b =
-                                best_candidate_reference(segs, &chosen, range, top, top_at, second);
-                            assert_eq!(
-                                (a.0.to_bits(), a.1, a.2),
-                                (b.0.to_bits(), b.1, b.2),
-                                "psi {psi}"
-                            );
-                            compared += 1;
-                        }
+        each_phase(200, 4, |psi, segs| {
+            let m = segs.len();
+            for kept in 1..=4usize.min(m - 1) {
+                let mut chosen: Vec<usize> = (1..=kept).map(|j| j * (m - 1) / kept).collect();
+                chosen.dedup();
+                let errs: Vec<f64> = (0..=chosen.len())
+                    .map(|g| gap_of(segs, &chosen, g))
+                    .collect();
+                for top_at in 0..errs.len() {
+                    let top = errs[top_at];
+                    let second = errs
+                        .iter()
+                        .enumerate()
+                        .filter(|&(g, _)| g != top_at)
+                        .map(|(_, &e)| e)
+                        .fold(0.0, f64::max);
+                    let lo = if top_at == 0 {
+                        0
+                    } else {
+                        chosen[top_at - 1] + 1
+                    };
+                    let hi = chosen.get(top_at).copied().unwrap_or(m);
+                    for range in [lo..hi, 0..m] {
+                        let a = best_candidate(segs, &chosen, range.clone(), top, top_at, second);
+                        let b = best_candidate_reference(segs, &chosen, range, top, top_at, second);
+                        assert_eq!(
+                            (a.0.to_bits(), a.1, a.2),
+                            (b.0.to_bits(), b.1, b.2),
+                            "psi {psi}"
+                        );
+                        compared += 1;
                     }
                 }
             }
-        }
+        });
         assert!(compared > 2000, "{compared}");
     }
 
@@ -561,27 +568,17 @@ mod tests {
     fn the_pruned_greedy_is_the_full_scan() {
         // Every phase of a helical, relieved law, both flanks, 2-6 pieces,
         // from the forced segments `pieces_into` starts with.
-        let law = helical_law();
-        let mut ws = Workspace::default();
         let mut compared = 0;
-        for k in 0..400 {
-            let psi = k as f64 / 400.0;
-            for flank in [Flank::Drive, Flank::Coast] {
-                law.segments_into(psi, flank, &mut ws).unwrap();
-                let segs = &ws.segments;
-                if segs.len() < 3 {
-                    continue;
-                }
-                for p in 2..=6 {
-                    let start = vec![segs.len() / 3, segs.len() - 1];
-                    let (mut a, mut b) = (start.clone(), start);
-                    let ea = greedy_scan(segs, &mut a, p, true);
-                    let eb = greedy_scan(segs, &mut b, p, false);
-                    assert_eq!((a, ea.to_bits()), (b, eb.to_bits()), "psi {psi} p {p}");
-                    compared += 1;
-                }
+        each_phase(400, 3, |psi, segs| {
+            for p in 2..=6 {
+                let start = vec![segs.len() / 3, segs.len() - 1];
+                let (mut a, mut b) = (start.clone(), start);
+                let ea = greedy_scan(segs, &mut a, p, true);
+                let eb = greedy_scan(segs, &mut b, p, false);
+                assert_eq!((a, ea.to_bits()), (b, eb.to_bits()), "psi {psi} p {p}");
+                compared += 1;
             }
-        }
+        });
         assert!(compared > 1000, "{compared}");
     }
 }
