@@ -182,10 +182,6 @@ pub struct ContactLaw {
     offsets: Vec<f64>,
     y_mm: Vec<f64>,
     flanks: [FlankLaw; 2],
-    /// The coast flank has the drive flank's separations (no gear of the
-    /// stage has coast modifications of its own): its contacts are the
-    /// drive flank's, bit for bit.
-    flanks_alike: bool,
     profiles: [ActiveProfile; 2],
     /// `T1 A`, `T1 T2` and `p_bt`, mm.
     approach_start_mm: f64,
@@ -289,7 +285,6 @@ impl ContactLaw {
             eps_beta,
             n_slices: n,
             slice_count_converged: true,
-            flanks_alike: stage.flanks.iter().all(|f| f.coast.is_none()),
             dy_mm: b / n as f64,
             offsets: slice_phase_offsets(eps_beta, n),
             y_mm,
@@ -515,8 +510,16 @@ impl ContactLaw {
     /// The contacts of `flank` at the phases `i / n` (`i < n`) with each
     /// one's profile waviness terms of `[pinion, wheel]` (m), for a search
     /// that evaluates many laws of this geometry that differ only in their
-    /// reliefs ([`ContactLaw::contacts_from`]).
-    pub(super) fn form_cache(&self, flank: Flank, n: usize) -> Result<FormCache> {
+    /// reliefs ([`ContactLaw::contacts_from`]); `None` when it would hold
+    /// more than `max_bytes` (the search then computes each law's contacts
+    /// afresh, as without a cache).
+    pub(super) fn form_cache(
+        &self,
+        flank: Flank,
+        n: usize,
+        max_bytes: usize,
+    ) -> Result<Option<FormCache>> {
+        let per_contact = std::mem::size_of::<Contact>() + std::mem::size_of::<[f64; 2]>();
         let f = &self.flanks[flank.index()];
         let mut cache = FormCache {
             flank,
@@ -541,8 +544,11 @@ impl ContactLaw {
             }
             cache.contacts.extend_from_slice(&buf);
             cache.offsets.push(cache.contacts.len());
+            if cache.contacts.len().saturating_mul(per_contact) > max_bytes {
+                return Ok(None);
+            }
         }
-        Ok(cache)
+        Ok(Some(cache))
     }
 
     /// [`ContactLaw::contacts_into`] at phase `i / cache.n` from `cache`
@@ -640,11 +646,12 @@ impl ContactLaw {
         Ok(flank.sign() * w)
     }
 
-    /// Whether the coast flank's separations are the drive flank's (built
-    /// from the same modifications): then both flanks have the same
-    /// contacts and segments.
+    /// Whether the coast flank's separations are the drive flank's (no
+    /// gear of the stage has coast modifications of its own, so both
+    /// flanks were built from the same ones): then both flanks have the
+    /// same contacts and segments, bit for bit.
     pub(super) fn flanks_alike(&self) -> bool {
-        self.flanks_alike
+        self.stage.flanks.iter().all(|f| f.coast.is_none())
     }
 
     /// Fills `ws.contacts` (sorted by separation, then pair and slice) and

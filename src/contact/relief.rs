@@ -142,7 +142,7 @@ pub fn optimal_tip_relief(
         flank,
         torques_nm,
         psi_samples: search.psi_samples,
-        forms: law.form_cache(flank, search.psi_samples)?,
+        forms: law.form_cache(flank, search.psi_samples, FORM_CACHE_BYTES)?,
     };
 
     // Coarse grid, in parallel, in input order.
@@ -238,6 +238,11 @@ fn check(s: &ReliefSearch) -> Result<()> {
     Ok(())
 }
 
+/// Largest memory of the search's cached contacts, bytes: about 3 MB at
+/// the default 360 samples of a 64-slice helical stage; a finer sampling
+/// beyond it computes every candidate's contacts afresh.
+const FORM_CACHE_BYTES: usize = 64 << 20;
+
 /// The objective: the largest loaded TE peak-to-peak over the torques with
 /// a linear tip relief on both gears' loaded flank.
 struct Objective<'a> {
@@ -246,8 +251,9 @@ struct Objective<'a> {
     torques_nm: &'a [f64],
     psi_samples: usize,
     /// The law's contacts at the samples with their profile waviness, for
-    /// every candidate (a relief changes neither).
-    forms: FormCache,
+    /// every candidate (a relief changes neither); `None` beyond
+    /// [`FORM_CACHE_BYTES`].
+    forms: Option<FormCache>,
 }
 
 impl Objective<'_> {
@@ -283,7 +289,7 @@ impl Objective<'_> {
             self.flank,
             self.torques_nm,
             self.psi_samples,
-            Some(&self.forms),
+            self.forms.as_ref(),
         )?;
         Ok(points.iter().map(|p| p.te_pp_um).fold(0.0, f64::max))
     }

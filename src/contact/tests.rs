@@ -954,7 +954,9 @@ fn cached_waviness_gives_the_contacts_of_each_relief() {
         )
         .unwrap();
     let n = 90;
-    let cache = base.form_cache(Flank::Drive, n).unwrap();
+    let cache = base.form_cache(Flank::Drive, n, 64 << 20).unwrap().unwrap();
+    // Beyond its memory bound there is no cache.
+    assert!(base.form_cache(Flank::Drive, n, 100_000).unwrap().is_none());
     let relieved = |amount_um: f64, form: Option<ProfileForm>| {
         let drive = FlankModification {
             tip_relief: Some(Relief {

@@ -104,13 +104,21 @@ impl<const P: usize, const Q: usize> Tabulated for PieceRow<P, Q> {
         };
         // psi2 = (j z3 mod M) / M - phi2, M = 2 N_p z2 (exact integers).
         let k2_of = |j: u64| law.stages[1].index(((j * z3) % big_m) as f64 / big_m as f64 - phi2);
-        // Rows this far ahead are asked for while the current one is copied.
-        const AHEAD: u64 = 16;
+        // Rows this far ahead are asked for while the current one is
+        // copied; `ahead[j % AHEAD]` holds row j's index once it was asked.
+        const AHEAD: usize = 16;
+        let mut ahead = [0usize; AHEAD];
+        for (j, slot) in ahead.iter_mut().enumerate().take(len as usize) {
+            *slot = k2_of(j as u64);
+            law.stages[1].prefetch(*slot);
+        }
         for j in 0..len {
             let k1 = shared[(j % half_steps) as usize];
-            let k2 = k2_of(j);
-            if j + AHEAD < len {
-                law.stages[1].prefetch(k2_of(j + AHEAD));
+            let slot = &mut ahead[j as usize % AHEAD];
+            let k2 = *slot;
+            if j + (AHEAD as u64) < len {
+                *slot = k2_of(j + AHEAD as u64);
+                law.stages[1].prefetch(*slot);
             }
             let [d1, d2] = &mut row.drive;
             let [c1, c2] = &mut row.coast;

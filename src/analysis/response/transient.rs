@@ -229,10 +229,10 @@ impl TransientState {
         // state is still swinging over from another branch, where a fit
         // of the first points once aimed at the orbit that had just
         // vanished (the run-up of the spur reducer at Omega1 = 0.3632).
-        let approaching = contracting(&self.sys) || (self.res.is_finite() && self.res_p == 1);
+        let approaching = || contracting(&self.sys) || (self.res.is_finite() && self.res_p == 1);
         if self.res <= s.tol
             || self.sys_n < FIT_POINTS
-            || !approaching
+            || !approaching()
             || self.jumps >= MAX_JUMPS
             || self.done_tp + certify_tp > s.cap_tp
         {
