@@ -15,7 +15,8 @@
 //!
 //! Group `window`: 4 lanes of the widest instruction set, 201 Tp as 200 Tp
 //! of transient and 1 of window, then as 1 and 200: the difference is what
-//! the window's observation (the moments of 10 quantities) costs a step.
+//! the window's observation (the moments of 10 quantities) costs a step;
+//! `window-orders` adds the per-row sums of the mesh orders.
 //!
 //! Group `contact` (issue 26): the same contract on physical designs at
 //! 9,000 rpm, the smooth law (designs/spur-reducer.toml, its synthetic
@@ -173,14 +174,22 @@ fn bench(c: &mut Criterion) {
     // lanes as 200 Tp of transient and 1 Tp of window, and as 1 Tp of
     // transient and 200 Tp of window (widest instruction set).
     if let Some(&isa) = Isa::supported().last() {
+        let phis8 = &phis;
         let phis = &phis[..4];
         let mut g = c.benchmark_group("window");
         g.sample_size(10);
         g.throughput(Throughput::Elements(4 * 201 * 200));
-        for (name, t, m) in [("transient", 200, 1), ("window", 1, 200)] {
+        // `window-orders`: the window also summing 3 mesh orders per stage
+        // (docs/model.md section 23).
+        for (name, t, m, orders) in [
+            ("transient", 200, 1, 0),
+            ("window", 1, 200, 0),
+            ("window-orders", 1, 200, 3),
+        ] {
             let s = SimSettings {
                 transient: Transient::Fixed(t),
                 measure_periods: m,
+                orders,
                 ..s
             };
             g.bench_function(format!("{isa:?}/L4/{name}"), |b| {
@@ -189,6 +198,19 @@ fn bench(c: &mut Criterion) {
                         .unwrap()
                 })
             });
+            if name != "transient" {
+                // The 8-lane kernel (AVX-512F's own observation where the
+                // CPU has it): twice the simulation-steps.
+                let all = &phis8[..8];
+                g.throughput(Throughput::Elements(8 * 201 * 200));
+                g.bench_function(format!("{isa:?}/L8/{name}"), |b| {
+                    b.iter(|| {
+                        simulate_lanes::<8>(&train, black_box(0.9), all, &s, &[[0.0; 6]; 8], isa)
+                            .unwrap()
+                    })
+                });
+                g.throughput(Throughput::Elements(4 * 201 * 200));
+            }
         }
         g.finish();
     }

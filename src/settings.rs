@@ -84,7 +84,22 @@ pub struct SimSettings {
     /// transient as it comes).
     #[serde(default)]
     pub extrapolate_transient: bool,
+    /// Mesh orders `1..=orders` of each stage whose amplitudes (dynamic
+    /// transmission error and dynamic mesh force) the window measures
+    /// (docs/model.md section 23); 0 (the default) measures none, at no
+    /// cost. At most [`MAX_ORDERS`].
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub orders: u32,
 }
+
+/// Whether `n` is 0 (none measured: left out of JSON, so outputs without
+/// orders are those of before).
+fn is_zero(n: &u32) -> bool {
+    *n == 0
+}
+
+/// Largest [`SimSettings::orders`].
+pub const MAX_ORDERS: u32 = 12;
 
 /// Shortest window of [`SimSettings::periodic_window`], in `Tp`.
 pub const PERIODIC_WINDOW_MIN_TP: u64 = 10;
@@ -102,6 +117,7 @@ impl Default for SimSettings {
             start_offset_tp: 0,
             periodic_window: false,
             extrapolate_transient: false,
+            orders: 0,
         }
     }
 }

@@ -4,6 +4,8 @@
 //! to the buffered ones, `--out -` on commands that write a folder, and
 //! `check`'s estimate against its real work.
 
+mod common;
+
 use assert_cmd::Command;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -404,18 +406,20 @@ mod reference {
         }
     }
 
-    /// The CSV of a dimensionless design (empty `speed_rpm`).
-    pub fn sweep_csv(points: &[SweepPoint]) -> String {
-        let mut s = String::from(
+    /// The CSV of a dimensionless design (empty `speed_rpm`) with `orders`
+    /// mesh orders.
+    pub fn sweep_csv(points: &[SweepPoint], orders: u32) -> String {
+        let mut s = format!(
             "omega1,speed_rpm,phi2,direction,rms_q1,rms_q2,rms_q3,rms_dq1,rms_dq2,rms_dq3,period,\
-             separation1,separation2,backside1,backside2,transient_periods,converged\n",
+             separation1,separation2,backside1,backside2,transient_periods,converged{}\n",
+            super::common::order_header(orders)
         );
         for p in points {
             let r = p.rms.to_array();
             let _ = writeln!(
                 s,
                 // speed_rpm is empty for a dimensionless design.
-                "{},,{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},,{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}{}",
                 p.omega1,
                 p.phi2,
                 direction_name(p.direction),
@@ -431,7 +435,8 @@ mod reference {
                 p.backside_fraction[0],
                 p.backside_fraction[1],
                 p.transient_periods,
-                p.converged
+                p.converged,
+                super::common::order_cells(p, orders)
             );
         }
         s
@@ -531,10 +536,24 @@ fn streamed_sweep_and_decline_outputs_match_the_buffered_ones() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    let points = sweep(&train, &omegas, &phis, Sweep::Both, &settings, y0, &|_| {}).unwrap();
+    // The sweep measures 3 mesh orders unless told otherwise.
+    let with_orders = gearopt::settings::SimSettings {
+        orders: 3,
+        ..settings
+    };
+    let points = sweep(
+        &train,
+        &omegas,
+        &phis,
+        Sweep::Both,
+        &with_orders,
+        y0,
+        &|_| {},
+    )
+    .unwrap();
     assert_eq!(points.len(), 30);
     let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
-    assert_eq!(csv, reference::sweep_csv(&points));
+    assert_eq!(csv, reference::sweep_csv(&points, 3));
     let want = serde_json::to_string_pretty(&reference::SweepOut {
         design: &design.name,
         points: points

@@ -596,16 +596,18 @@ fn sweep_in_lanes_equals_the_scalar_sweep() {
     }
 }
 
-/// The `gearopt sweep` CSV columns, written as the CLI writes them.
-fn csv_of(points: &[SweepPoint]) -> String {
-    let mut s = String::from(
+/// The `gearopt sweep` CSV columns, written as the CLI writes them, with
+/// `orders` mesh orders.
+fn csv_of(points: &[SweepPoint], orders: u32) -> String {
+    let mut s = format!(
         "omega1,speed_rpm,phi2,direction,rms_q1,rms_q2,rms_q3,rms_dq1,rms_dq2,rms_dq3,period,\
-         separation1,separation2,backside1,backside2,transient_periods,converged\n",
+         separation1,separation2,backside1,backside2,transient_periods,converged{}\n",
+        common::order_header(orders)
     );
     for p in points {
         let r = p.rms.to_array();
         s += &format!(
-            "{},,{},independent,{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},,{},independent,{},{},{},{},{},{},{},{},{},{},{},{},{}{}\n",
             p.omega1,
             p.phi2,
             r[0],
@@ -620,7 +622,8 @@ fn csv_of(points: &[SweepPoint]) -> String {
             p.backside_fraction[0],
             p.backside_fraction[1],
             p.transient_periods,
-            p.converged
+            p.converged,
+            common::order_cells(p, orders)
         );
     }
     s
@@ -658,6 +661,7 @@ fn gearopt_sweep_outputs_equal_the_scalar_sweep() {
     let s = SimSettings {
         transient: Transient::Fixed(20),
         measure_periods: 10,
+        orders: 3,
         ..settings_from(&design.numerics)
     };
     let omegas: Vec<f64> = (0..5).map(|k| 0.5 + k as f64 * 0.15).collect();
@@ -687,7 +691,7 @@ fn gearopt_sweep_outputs_equal_the_scalar_sweep() {
         serde_json::to_string(&want_json).unwrap()
     );
     let csv = std::fs::read_to_string(dir.path().join("sweep.csv")).unwrap();
-    assert_eq!(csv, csv_of(&want));
+    assert_eq!(csv, csv_of(&want, 3));
 }
 
 #[test]
@@ -812,4 +816,44 @@ fn json_outputs_do_not_depend_on_the_thread_count() {
             );
         }
     }
+}
+
+#[test]
+fn lanes_measure_the_mesh_orders_of_the_scalar_path() {
+    // Issue 29: the window's per-row order sums, lane by lane, through
+    // windows that start at different times (automatic transients, lanes
+    // moving to narrower kernels with their sums), long system periods with
+    // a start offset, and the contact law's piece rows.
+    let with = |s: SimSettings| SimSettings { orders: 3, ..s };
+    let t = paper_train(40, 20, 0.08);
+    let phis: Vec<f64> = (0..8).map(|k| 0.0625 * k as f64).collect();
+    let y0s: Vec<[f64; 6]> = (0..8)
+        .map(|k| [0.3 * k as f64, -0.1 * k as f64, 0.0, 0.0, 0.0, 0.2])
+        .collect();
+    for w in [0.62, 0.9] {
+        check_lanes(&t, w, &phis, &with(auto(20, 600, true)), &y0s);
+        check_lanes(&t, w, &phis[..3], &with(fixed(30, 12, 200)), &y0s[..3]);
+    }
+    let mut t21 = paper_train(40, 21, 0.05);
+    t21.params.backlash2 = 0.6;
+    let s = SimSettings {
+        start_offset_tp: 3,
+        ..with(fixed(40, 40, 100))
+    };
+    check_lanes(&t21, 0.8, &[0.0, 0.004, 0.01, 0.017, 0.02], &s, &y0s[..5]);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/e-axle.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let design = parse_design(&text, &path).unwrap();
+    let train = train_from_design(&design).unwrap();
+    assert!(train.law.is_some(), "the e-axle runs the slice contact law");
+    let s = SimSettings {
+        transient: Transient::Fixed(61),
+        measure_periods: 61,
+        ..with(settings_from(&design.numerics))
+    };
+    let range = train.phasing().phasing_range;
+    let phis: Vec<f64> = (0..6).map(|k| k as f64 * range / 6.0).collect();
+    let r = simulate(&train, 0.5, phis[0], &s, &design.initial_state, None).unwrap();
+    assert_eq!(r.orders.len(), 6);
+    check_lanes(&train, 0.5, &phis, &s, &vec![design.initial_state; 6]);
 }

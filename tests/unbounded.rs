@@ -346,7 +346,15 @@ fn sweep_maps_the_unbounded_points_in_every_output() {
     let marked: Vec<&&str> = rows.iter().filter(|r| r.contains("unbounded")).collect();
     assert_eq!(marked.len(), 1);
     assert!(
-        marked[0].ends_with(",0.1,up,,,,,,,unbounded,,,,,,"),
+        marked[0].contains(",0.1,up,,,,,,,unbounded,,,,,,"),
+        "{}",
+        marked[0]
+    );
+    // Every value cell after the label empty, as many as the header has.
+    let header = csv.lines().next().unwrap();
+    assert_eq!(marked[0].split(',').count(), header.split(',').count());
+    assert!(
+        marked[0].split(',').skip(11).all(str::is_empty),
         "{}",
         marked[0]
     );

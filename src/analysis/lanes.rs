@@ -49,9 +49,10 @@ mod avx2;
 #[cfg(target_arch = "x86_64")]
 mod avx512;
 
+use super::response::orders::ROW_QUANTITIES;
 use super::response::{
     Observables, Plan, Response, Schedule, Tabulated, TransientReport, TransientState, WindowEnd,
-    WindowSums, check_finite, locate, response_of, simulate,
+    WindowSums, check_finite, locate, order_rows, response_of, simulate,
 };
 
 use crate::error::{Error, Result};
@@ -478,6 +479,9 @@ struct LaneSums<const L: usize> {
     back: [[u64; L]; 2],
     forces: LaneMoments<2, L>,
     dte: LaneMoments<2, L>,
+    /// [`WindowSums::rows`] of the lanes, per row `[dte1, dte2, force1,
+    /// force2]` of each lane.
+    rows: Option<Vec<[[f64; L]; ROW_QUANTITIES]>>,
 }
 
 impl<const L: usize> LaneSums<L> {
@@ -486,6 +490,13 @@ impl<const L: usize> LaneSums<L> {
         self.states.set_lane(l, &s.states);
         self.forces.set_lane(l, &s.forces);
         self.dte.set_lane(l, &s.dte);
+        if let (Some(rows), Some(src)) = (self.rows.as_mut(), s.rows.as_ref()) {
+            for (row, x) in rows.iter_mut().zip(src) {
+                for q in 0..ROW_QUANTITIES {
+                    row[q][l] = x[q];
+                }
+            }
+        }
         for st in 0..2 {
             self.sep[st][l] = s.sep[st];
             self.back[st][l] = s.back[st];
@@ -500,6 +511,24 @@ impl<const L: usize> LaneSums<L> {
             back: [self.back[0][l], self.back[1][l]],
             forces: self.forces.get_lane(l),
             dte: self.dte.get_lane(l),
+            rows: self
+                .rows
+                .as_ref()
+                .map(|rows| rows.iter().map(|row| row.map(|q| q[l])).collect()),
+        }
+    }
+
+    /// Add the values `v` (per quantity, per lane) of a step that ended at
+    /// half-step row `j` into the row sums, when orders are measured.
+    #[inline(always)]
+    fn add_rows(&mut self, j: usize, v: &[[f64; L]; ROW_QUANTITIES]) {
+        if let Some(rows) = self.rows.as_mut() {
+            let row = &mut rows[j / 2];
+            for q in 0..ROW_QUANTITIES {
+                for l in 0..L {
+                    row[q][l] += v[q][l];
+                }
+            }
         }
     }
 
@@ -511,6 +540,7 @@ impl<const L: usize> LaneSums<L> {
         y: &[[f64; L]; 6],
         ex: &R::Lanes<L>,
         imposed: &[[f64; L]; 2],
+        j: usize,
     ) {
         self.states.push(y);
         let b = self.obs.backlash;
@@ -533,6 +563,7 @@ impl<const L: usize> LaneSums<L> {
         }
         self.forces.push(&w);
         self.dte.push(&k);
+        self.add_rows(j, &[k[0], k[1], w[0], w[1]]);
     }
 
     /// [`Self::observe`] over a block of steps: `ys[t]` is the state after step `t`, which ended at
@@ -567,18 +598,26 @@ impl<const L: usize> LaneSums<L> {
             self.back[s] = back;
         }
         let dw = self.obs.dw;
+        // Observables::force and ::kinematic, inlined per lane: the block's
+        // values first, then each quantity's moments over them.
+        let mut v = [[[0.0; L]; ROW_QUANTITIES]; OBSERVE_BLOCK];
+        for (t, vt) in v.iter_mut().enumerate().take(n) {
+            let (y, ex) = (&ys[t], &table[rows[t]]);
+            for s in 0..2 {
+                let e = R::elastic_lanes(&self.obs.c, s, &y[s], ex);
+                vt[2 + s] = core::array::from_fn(|l| e[l] + dw[s] * y[3 + s][l]);
+                let im = &imposed[rows[t]][s];
+                vt[s] = core::array::from_fn(|l| y[s][l] + im[l]);
+            }
+        }
         for s in 0..2 {
-            // Observables::force and ::kinematic, inlined per lane.
-            let c = &self.obs.c;
-            self.forces.push_block(s, n, |t| {
-                let (y, ex) = (&ys[t], &table[rows[t]]);
-                let e = R::elastic_lanes(c, s, &y[s], ex);
-                core::array::from_fn(|l| e[l] + dw[s] * y[3 + s][l])
-            });
-            self.dte.push_block(s, n, |t| {
-                let (y, e) = (&ys[t], &imposed[rows[t]][s]);
-                core::array::from_fn(|l| y[s][l] + e[l])
-            });
+            self.forces.push_block(s, n, |t| v[t][2 + s]);
+            self.dte.push_block(s, n, |t| v[t][s]);
+        }
+        if self.rows.is_some() {
+            for t in 0..n {
+                self.add_rows(rows[t], &v[t]);
+            }
         }
     }
 }
@@ -676,7 +715,7 @@ fn advance<R: TableRow, const L: usize, const OBSERVE: bool, const BLOCKED: bool
     if OBSERVE && !BLOCKED {
         for _ in 0..n {
             group_step(r, &mut y, &mut j);
-            sums.observe::<R>(&y, &r.table[j], &r.imposed[j]);
+            sums.observe::<R>(&y, &r.table[j], &r.imposed[j], j);
         }
     } else if OBSERVE {
         // The window: blocks of steps, their states kept, then observed
@@ -1060,6 +1099,10 @@ fn run_group<R: LaneKernel, const L: usize>(
         back: [[0; L]; 2],
         forces: LaneMoments::new(),
         dte: LaneMoments::new(),
+        rows: {
+            let n_rows = order_rows(&ctx.plan, ctx.settings);
+            (n_rows > 0).then(|| vec![[[0.0; L]; ROW_QUANTITIES]; n_rows])
+        },
     };
     let mut slots = [0; L];
     let mut stages: [Stage; L] = std::array::from_fn(|_| Stage::Done);
@@ -1114,7 +1157,8 @@ fn run_group<R: LaneKernel, const L: usize>(
                 Stage::Transient { state, .. } => {
                     // The window starts: fresh sums from this lane's state.
                     let e = R::get_lane(&g.runner.table[g.runner.j], l);
-                    sums.set_lane(l, &WindowSums::new(&sums.obs, &y, &e));
+                    let n_rows = order_rows(&ctx.plan, ctx.settings);
+                    sums.set_lane(l, &WindowSums::new(&sums.obs, &y, &e, n_rows));
                     let measure_tp = state.measure_tp(schedule);
                     let chunks = measure_tp / schedule.sys_tp();
                     let mut poincare = Vec::with_capacity(chunks as usize + 1);

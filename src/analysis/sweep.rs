@@ -13,7 +13,7 @@
 //! the lane count or the instruction set either.
 
 use super::lanes::{self, Isa};
-use super::response::{Dofs, Period, Response, simulate};
+use super::response::{Dofs, OrderAmplitude, Period, Response, simulate};
 use crate::error::Unbounded;
 use crate::error::{Error, Result};
 use crate::model::GearTrain;
@@ -98,6 +98,10 @@ pub struct SweepPoint {
     /// curve (omitted otherwise, so constant-torque outputs are unchanged).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub input_torque_nm: Option<f64>,
+    /// Amplitudes of the mesh orders of both stages (dimensionless; empty
+    /// when the sweep measures none, see `SimSettings::orders`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub orders: Vec<OrderAmplitude>,
 }
 
 impl SweepPoint {
@@ -119,6 +123,7 @@ impl SweepPoint {
             deflection_std_dev: [r.std_dev.q1, r.std_dev.q2],
             dte_std_dev: r.dte_std_dev,
             input_torque_nm: r.input_torque_nm,
+            orders: r.orders.clone(),
         }
     }
 }

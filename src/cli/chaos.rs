@@ -13,7 +13,7 @@ use clap::ValueEnum as _;
 use gearopt::analysis::bifurcation::{BifurcationPoint, BifurcationSettings, Param, bifurcation};
 use gearopt::analysis::budget::{LyapunovWork, Planner, PointBytes, Work, bifurcation_work};
 use gearopt::analysis::lyapunov::gear_lyapunov;
-use gearopt::analysis::response::{History, HistorySink};
+use gearopt::analysis::response::{HISTORY_COLUMNS, History, HistorySink};
 use gearopt::analysis::simulate;
 use gearopt::model::GearTrain;
 use gearopt::model::build::{settings_from, train_from_design};
@@ -415,7 +415,7 @@ struct PortraitRows<'a> {
 }
 
 impl HistorySink for PortraitRows<'_> {
-    fn row(&mut self, row: &[f64; 9]) {
+    fn row(&mut self, row: &[f64; HISTORY_COLUMNS]) {
         if self.err.is_none()
             && let Err(e) = csv_row(self.w, row)
         {
@@ -444,9 +444,9 @@ pub fn run_portrait(a: PortraitArgs) -> Result<()> {
         steps: sim.steps,
         steps_max: sim.steps_max,
         // The table, and the orbit points kept for the two plots.
-        memory_bytes: sim
-            .table_bytes
-            .saturating_add(drawn.saturating_mul(2 * std::mem::size_of::<[f64; 9]>() as u64)),
+        memory_bytes: sim.table_bytes.saturating_add(
+            drawn.saturating_mul(2 * std::mem::size_of::<[f64; HISTORY_COLUMNS]>() as u64),
+        ),
         output_bytes: rows
             .saturating_mul(CSV_ROW_BYTES)
             .saturating_add(drawn.saturating_mul(2 * SVG_POINT_BYTES)),

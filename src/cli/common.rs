@@ -39,6 +39,27 @@ impl NumericsArgs {
     }
 }
 
+/// How many mesh orders the window measures (`gearopt simulate`, `sweep`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct OrdersArg {
+    /// Mesh orders 1..=N of each stage whose amplitudes (dynamic
+    /// transmission error, dynamic mesh force; um, N and dB for physical
+    /// designs) are measured over the window; 0 for none. At most 12, and
+    /// below the step's Nyquist frequency.
+    #[arg(long, default_value_t = 3, value_name = "N")]
+    pub orders: u32,
+}
+
+impl OrdersArg {
+    /// Apply to `s`.
+    pub fn apply(&self, s: SimSettings) -> SimSettings {
+        SimSettings {
+            orders: self.orders,
+            ..s
+        }
+    }
+}
+
 fn steps(s: &str) -> Result<StepsPerPeriod, String> {
     if s == "auto" {
         return Ok(StepsPerPeriod::Auto);

@@ -124,6 +124,9 @@ pub fn sweep_plots(
             write_file(&out.join(format!("sweep_q{}.svg", dof + 1)), &svg)?;
         }
     }
+    if phis.len() <= MAX_ORDER_PHASINGS && points.iter().any(|p| !p.orders.is_empty()) {
+        order_plots(out, name, train, phis, &directions, points)?;
+    }
     if phis.len() == 1 {
         return Ok(());
     }
@@ -199,6 +202,87 @@ pub fn sweep_plots(
             )?;
             write_file(&out.join(file(k, "map_hysteresis", "")), &svg)?;
         }
+    }
+    Ok(())
+}
+
+/// Largest number of phasings whose mesh orders [`sweep_plots`] draws (one
+/// curve per order, branch and phasing).
+const MAX_ORDER_PHASINGS: usize = 2;
+
+/// The mesh-order plots of a sweep (`sweep_orders_force.svg`,
+/// `sweep_orders_dte.svg`): per stage a panel with the level of each
+/// measured order against speed, one curve per order, branch (run-up
+/// solid, run-down dashed) and phasing; dB re 1 N and re 1 um for a
+/// physical design, amplitudes in `k_m b_n` and `b_n` otherwise.
+fn order_plots(
+    out: &Path,
+    name: &str,
+    train: &GearTrain,
+    phis: &[f64],
+    directions: &[Direction],
+    points: &[SweepPoint],
+) -> Result<()> {
+    let physical = train.physical.is_some();
+    let x_label = speed_axis_label(train);
+    let orders = points
+        .iter()
+        .flat_map(|p| p.orders.iter().map(|o| o.order))
+        .max()
+        .unwrap_or(0);
+    type Level = fn(&gearopt::analysis::response::OrderAmplitude) -> Option<f64>;
+    let quantities: [(&str, &str, Level); 2] = if physical {
+        [
+            ("force", "dynamic mesh force (dB re 1 N)", |o| o.force_db),
+            ("dte", "dynamic transmission error (dB re 1 um)", |o| {
+                o.dte_db
+            }),
+        ]
+    } else {
+        [
+            ("force", "dynamic mesh force amplitude (k_m b_n)", |o| {
+                Some(o.force)
+            }),
+            ("dte", "dynamic transmission error amplitude (b_n)", |o| {
+                Some(o.dte)
+            }),
+        ]
+    };
+    for (file, y_label, level) in quantities {
+        let mut charts = Vec::new();
+        for stage in 1..=2u8 {
+            let mut series = Vec::new();
+            for &phi in phis {
+                for &d in directions {
+                    for h in 1..=orders {
+                        let mut pts: Vec<(f64, f64)> = points
+                            .iter()
+                            .filter(|p| p.direction == d && p.phi2 == phi)
+                            .filter_map(|p| {
+                                let o =
+                                    p.orders.iter().find(|o| o.stage == stage && o.order == h)?;
+                                Some((speed_axis_value(train, p.omega1), level(o)?))
+                            })
+                            .collect();
+                        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                        let phasing = if phis.len() > 1 {
+                            format!(", phi2 = {phi}")
+                        } else {
+                            String::new()
+                        };
+                        series.push(Series {
+                            name: format!("order {h}, {}{phasing}", branch_name(d)),
+                            points: pts,
+                            style: branch_style(d),
+                        });
+                    }
+                }
+            }
+            let title = format!("{name}: stage {stage} mesh orders, {y_label}");
+            charts.push((axes(title, x_label, y_label), series));
+        }
+        let svg = panels(&charts, SIZE)?;
+        write_file(&out.join(format!("sweep_orders_{file}.svg")), &svg)?;
     }
     Ok(())
 }

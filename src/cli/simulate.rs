@@ -1,14 +1,15 @@
 //! `gearopt simulate`: one operating point of a design.
 
 use super::budget::BudgetArgs;
-use super::common::{NumericsArgs, SetArgs, SpeedArgs, csv_flag, speed_rpm};
+use super::common::{NumericsArgs, OrdersArg, SetArgs, SpeedArgs, csv_flag, speed_rpm};
 use super::design_or_builtin;
 use super::output::{csv_row, json, num, out, outln, write_output_with};
 use anyhow::Result;
 use gearopt::analysis::budget::{Planner, Work};
-use gearopt::analysis::response::{History, HistorySink};
+use gearopt::analysis::response::{HISTORY_COLUMNS, History, HistorySink};
 use gearopt::analysis::{Response, simulate};
 use gearopt::model::build::{settings_from, train_from_design};
+use gearopt::model::physical::PhysicalScales;
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -27,6 +28,8 @@ pub struct Args {
     #[command(flatten)]
     numerics: NumericsArgs,
     #[command(flatten)]
+    orders: OrdersArg,
+    #[command(flatten)]
     json: super::common::JsonArg,
     /// Write the time history of the measurement window to this CSV file
     /// (`-`: to standard output, in place of the table).
@@ -36,19 +39,47 @@ pub struct Args {
     budget: BudgetArgs,
 }
 
-/// Approximate bytes of one history CSV row (nine numbers at full precision).
-const CSV_ROW_BYTES: u64 = 180;
+/// Approximate bytes of one history CSV row (up to sixteen numbers at full
+/// precision).
+const CSV_ROW_BYTES: u64 = 320;
 
-/// Streams history rows as CSV lines, keeping the first write error.
+/// Physical columns of the history CSV of a physical design, after the
+/// dimensionless ones.
+const PHYSICAL_COLUMNS: [&str; 5] = [
+    "time_s",
+    "dte1_um",
+    "dte2_um",
+    "mesh_force1_n",
+    "mesh_force2_n",
+];
+
+/// Streams history rows as CSV lines, keeping the first write error; with
+/// the scales of a physical design, each row also in s, um and N.
 struct CsvRows<'a> {
     w: &'a mut dyn std::io::Write,
     err: Option<std::io::Error>,
+    physical: Option<&'a PhysicalScales>,
 }
 
 impl HistorySink for CsvRows<'_> {
-    fn row(&mut self, row: &[f64; 9]) {
+    fn row(&mut self, row: &[f64; HISTORY_COLUMNS]) {
+        let written = match self.physical {
+            None => csv_row(self.w, row),
+            Some(p) => {
+                let mut all = [0.0; HISTORY_COLUMNS + PHYSICAL_COLUMNS.len()];
+                all[..HISTORY_COLUMNS].copy_from_slice(row);
+                all[HISTORY_COLUMNS..].copy_from_slice(&[
+                    row[0] / p.w_n_rad_s,
+                    row[9] * p.b_n_m * 1e6,
+                    row[10] * p.b_n_m * 1e6,
+                    p.mesh_force_n(0, row[7]),
+                    p.mesh_force_n(1, row[8]),
+                ]);
+                csv_row(self.w, &all)
+            }
+        };
         if self.err.is_none()
-            && let Err(e) = csv_row(self.w, row)
+            && let Err(e) = written
         {
             self.err = Some(e);
         }
@@ -91,7 +122,9 @@ struct Out<'a> {
 pub fn run(a: Args) -> Result<()> {
     let design = design_or_builtin(a.design.as_deref(), &a.set)?;
     let train = train_from_design(&design)?;
-    let settings = a.numerics.apply(settings_from(&design.numerics));
+    let settings = a
+        .orders
+        .apply(a.numerics.apply(settings_from(&design.numerics)));
     let omega1 = a.speed.omega1_or_mid_band(&design, &train)?;
     let phi2 = a.phi2.unwrap_or(design.phi2);
     let csv_only = csv_flag(a.csv.as_deref(), a.json.on)?;
@@ -137,10 +170,14 @@ pub fn run(a: Args) -> Result<()> {
         Some(path) => {
             // The window's rows go to the file as they are computed.
             let mut result = None;
+            let physical = train.physical.as_ref();
             write_output_with(path, |w| {
-                let header = format!("{}\n", History::COLUMNS.join(","));
-                let err = w.write_all(header.as_bytes()).err();
-                let mut sink = CsvRows { w, err };
+                let mut header = History::COLUMNS.join(",");
+                if physical.is_some() {
+                    header = format!("{header},{}", PHYSICAL_COLUMNS.join(","));
+                }
+                let err = w.write_all(format!("{header}\n").as_bytes()).err();
+                let mut sink = CsvRows { w, err, physical };
                 result = Some(run(Some(&mut sink))?);
                 Ok(sink.err.map_or(Ok(()), Err))
             })?;
@@ -282,6 +319,53 @@ fn print_table(name: &str, r: &Response, eng: Option<&Engineering>) -> Result<()
             num(e.dynamic_factor[0]),
             num(e.dynamic_factor[1])
         )?;
+    }
+    print_orders(&r.orders)
+}
+
+/// The mesh-order amplitudes of a response as a table (nothing when none
+/// were measured).
+fn print_orders(orders: &[gearopt::analysis::response::OrderAmplitude]) -> Result<()> {
+    let Some(first) = orders.first() else {
+        return Ok(());
+    };
+    if first.dte_um.is_some() {
+        outln!("  mesh orders (amplitude over the window; dB re 1 um and re 1 N):")?;
+        outln!(
+            "  {:>5} {:>5} {:>11} {:>11} {:>11} {:>10} {:>11} {:>10}",
+            "stage",
+            "order",
+            "input ord.",
+            "f (Hz)",
+            "DTE (um)",
+            "DTE (dB)",
+            "force (N)",
+            "force (dB)"
+        )?;
+    } else {
+        outln!("  mesh orders (amplitude over the window; DTE in b_n, force in k_m b_n):")?;
+        outln!(
+            "  {:>5} {:>5} {:>11} {:>11} {:>11}",
+            "stage",
+            "order",
+            "input ord.",
+            "DTE",
+            "force"
+        )?;
+    }
+    for o in orders {
+        let head = format!("  {:>5} {:>5} {:>11}", o.stage, o.order, num(o.input_order));
+        match (o.frequency_hz, o.dte_um, o.dte_db, o.force_n, o.force_db) {
+            (Some(f), Some(um), Some(udb), Some(n), Some(ndb)) => outln!(
+                "{head} {:>11} {:>11} {:>10.1} {:>11} {:>10.1}",
+                num(f),
+                num(um),
+                udb,
+                num(n),
+                ndb
+            )?,
+            _ => outln!("{head} {:>11} {:>11}", num(o.dte), num(o.force))?,
+        }
     }
     Ok(())
 }

@@ -2,7 +2,9 @@
 //! and the phasing benefit.
 
 use super::budget::{BudgetArgs, print_dry_run, threads};
-use super::common::{NumericsArgs, SetArgs, SpeedRangeArgs, parse_range, progress_bar, speed_rpm};
+use super::common::{
+    NumericsArgs, OrdersArg, SetArgs, SpeedRangeArgs, parse_range, progress_bar, speed_rpm,
+};
 use super::output::{num, outln, print_json, write_output_with};
 use super::shard::{Outcome, ShardArgs, Study};
 use super::{design_or_builtin, input_error};
@@ -48,6 +50,8 @@ pub struct Args {
     #[command(flatten)]
     numerics: NumericsArgs,
     #[command(flatten)]
+    orders: OrdersArg,
+    #[command(flatten)]
     json: super::common::JsonArg,
     #[command(flatten)]
     dry_run: super::common::DryRunArg,
@@ -91,6 +95,9 @@ const CSV_POINT_BYTES: u64 = 400;
 const POINT_OUT_BYTES: u64 = std::mem::size_of::<PointOut>() as u64;
 const TABLE_POINT_BYTES: u64 = 140;
 const JSON_POINT_BYTES: u64 = 1500;
+/// One order of one stage: its JSON object, its four CSV cells.
+const JSON_ORDER_BYTES: u64 = 300;
+const CSV_ORDER_BYTES: u64 = 90;
 
 /// Estimated work of `omegas` x `phis` points on `lines` branches.
 fn sweep_estimate(
@@ -101,11 +108,14 @@ fn sweep_estimate(
     settings: &gearopt::settings::SimSettings,
     json: bool,
 ) -> Result<gearopt::analysis::budget::Work> {
+    // Each measured order adds an object to the JSON and four cells per
+    // stage to the CSV.
+    let orders = settings.orders as u64;
     let text = if json {
-        JSON_POINT_BYTES
+        JSON_POINT_BYTES + orders * 2 * JSON_ORDER_BYTES
     } else {
         TABLE_POINT_BYTES
-    };
+    } + orders * 2 * CSV_ORDER_BYTES;
     Ok(gearopt::analysis::budget::sweep_work(
         train,
         omegas,
@@ -186,6 +196,80 @@ fn rpm_cell(train: &GearTrain, omega1: f64) -> String {
         .unwrap_or_default()
 }
 
+/// The columns of the sweep CSV after the dimensionless ones: for a
+/// physical design the kinematic DTE (RMS about the mean, um), the dynamic
+/// mesh force (RMS about the mean, N) and the dynamic factor of each stage;
+/// then, per stage and measured order, its amplitudes (um, dB re 1 um, N,
+/// dB re 1 N; dimensionless `b_n` and `k_m b_n` for a dimensionless design).
+fn extra_columns(physical: bool, orders: u32) -> Vec<String> {
+    let mut c: Vec<String> = Vec::new();
+    if physical {
+        for s in 1..=2 {
+            c.push(format!("dte{s}_rms_um"));
+        }
+        for s in 1..=2 {
+            c.push(format!("dynamic_mesh_force{s}_rms_n"));
+        }
+        for s in 1..=2 {
+            c.push(format!("dynamic_factor{s}"));
+        }
+    }
+    for s in 1..=2 {
+        for h in 1..=orders {
+            if physical {
+                c.push(format!("stage{s}_order{h}_dte_um"));
+                c.push(format!("stage{s}_order{h}_dte_db_re_1um"));
+                c.push(format!("stage{s}_order{h}_force_n"));
+                c.push(format!("stage{s}_order{h}_force_db_re_1n"));
+            } else {
+                c.push(format!("stage{s}_order{h}_dte_bn"));
+                c.push(format!("stage{s}_order{h}_force_kmbn"));
+            }
+        }
+    }
+    c
+}
+
+/// The cells of [`extra_columns`] of one point (empty cells where a point
+/// lacks an order).
+fn extra_cells(train: &GearTrain, p: &SweepPoint, orders: u32) -> Vec<String> {
+    let mut c: Vec<String> = Vec::new();
+    let physical = train.physical.as_ref();
+    if let Some(ph) = physical {
+        // The static force at this speed's torque (a torque curve's).
+        let fs = train
+            .at_omega1(p.omega1)
+            .ok()
+            .and_then(|t| t.physical.as_ref().map(|q| q.static_mesh_forces_n()))
+            .unwrap_or_else(|| ph.static_mesh_forces_n());
+        for s in 0..2 {
+            c.push((p.dte_std_dev[s] * ph.b_n_m * 1e6).to_string());
+        }
+        for s in 0..2 {
+            c.push(ph.mesh_force_n(s, p.mesh_force_std_dev[s]).to_string());
+        }
+        for (s, f) in fs.iter().enumerate() {
+            c.push((ph.mesh_force_n(s, p.mesh_force_max[s]) / f).to_string());
+        }
+    }
+    let cell = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
+    for s in 1..=2u8 {
+        for h in 1..=orders {
+            let o = p.orders.iter().find(|o| o.stage == s && o.order == h);
+            if physical.is_some() {
+                c.push(cell(o.and_then(|o| o.dte_um)));
+                c.push(cell(o.and_then(|o| o.dte_db)));
+                c.push(cell(o.and_then(|o| o.force_n)));
+                c.push(cell(o.and_then(|o| o.force_db)));
+            } else {
+                c.push(cell(o.map(|o| o.dte)));
+                c.push(cell(o.map(|o| o.force)));
+            }
+        }
+    }
+    c
+}
+
 /// Write the sweep CSV (one row per point) to `w`. A point whose response
 /// grows without bound has the period label `unbounded` and empty cells
 /// for what has no value there.
@@ -193,18 +277,27 @@ fn sweep_csv(
     w: &mut dyn std::io::Write,
     train: &GearTrain,
     points: &[MapPoint],
+    orders: u32,
 ) -> std::io::Result<()> {
-    w.write_all(
-        b"omega1,speed_rpm,phi2,direction,rms_q1,rms_q2,rms_q3,rms_dq1,rms_dq2,rms_dq3,period,\
-          separation1,separation2,backside1,backside2,transient_periods,converged\n",
+    let extra = extra_columns(train.physical.is_some(), orders);
+    let tail = if extra.is_empty() {
+        String::new()
+    } else {
+        format!(",{}", extra.join(","))
+    };
+    writeln!(
+        w,
+        "omega1,speed_rpm,phi2,direction,rms_q1,rms_q2,rms_q3,rms_dq1,rms_dq2,rms_dq3,period,\
+         separation1,separation2,backside1,backside2,transient_periods,converged{tail}"
     )?;
+    let empty_tail = ",".repeat(extra.len());
     for m in points {
         let p = match m {
             MapPoint::Bounded(p) => p,
             MapPoint::Unbounded(u) => {
                 writeln!(
                     w,
-                    "{},{},{},{},,,,,,,unbounded,,,,,,",
+                    "{},{},{},{},,,,,,,unbounded,,,,,,{empty_tail}",
                     u.finding.omega1,
                     rpm_cell(train, u.finding.omega1),
                     u.finding.phi2,
@@ -214,9 +307,15 @@ fn sweep_csv(
             }
         };
         let r = p.rms.to_array();
+        let cells = extra_cells(train, p, orders);
+        let tail = if cells.is_empty() {
+            String::new()
+        } else {
+            format!(",{}", cells.join(","))
+        };
         writeln!(
             w,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}{tail}",
             p.omega1,
             rpm_cell(train, p.omega1),
             p.phi2,
@@ -252,7 +351,9 @@ struct PointOut<'a> {
 pub fn run(a: Args, quiet: bool) -> Result<()> {
     let design = design_or_builtin(a.design.as_deref(), &a.set)?;
     let train = train_from_design(&design)?;
-    let settings = a.numerics.apply(settings_from(&design.numerics));
+    let settings = a
+        .orders
+        .apply(a.numerics.apply(settings_from(&design.numerics)));
     let omegas = a.speed.omegas(&train)?;
     let phis = match &a.phi2 {
         Some(t) => parse_range("phi2", t)?,
@@ -371,7 +472,9 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
             MapPoint::Bounded(_) => None,
         })
         .collect();
-    write_output_with(&a.out.join("sweep.csv"), |w| Ok(sweep_csv(w, &train, &all)))?;
+    write_output_with(&a.out.join("sweep.csv"), |w| {
+        Ok(sweep_csv(w, &train, &all, settings.orders))
+    })?;
     super::plots::sweep_plots(
         &a.out,
         &design.name,
@@ -420,8 +523,14 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     } else {
         String::new()
     };
+    // The mesh-order-1 force of each stage: dB re 1 N, or units k_m b_n.
+    let order_head = match (settings.orders > 0, physical) {
+        (false, _) => String::new(),
+        (true, true) => format!(" {:>11} {:>11}", "F1 o1 (dB)", "F2 o1 (dB)"),
+        (true, false) => format!(" {:>11} {:>11}", "F1 o1", "F2 o1"),
+    };
     outln!(
-        "  {:>9}{rpm_head} {:>7} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>8}",
+        "  {:>9}{rpm_head} {:>7} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>8}{order_head}",
         "Omega1",
         "phi2",
         "branch",
@@ -455,8 +564,22 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
             }
         };
         let r = p.rms.to_array().map(num);
+        let order_cells = if settings.orders > 0 {
+            let cell = |stage: u8| {
+                p.orders
+                    .iter()
+                    .find(|o| o.stage == stage && o.order == 1)
+                    .map_or(String::new(), |o| match o.force_db {
+                        Some(db) => format!("{db:.1}"),
+                        None => num(o.force),
+                    })
+            };
+            format!(" {:>11} {:>11}", cell(1), cell(2))
+        } else {
+            String::new()
+        };
         outln!(
-            "  {:>9}{rpm} {:>7} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>8}",
+            "  {:>9}{rpm} {:>7} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>8}{order_cells}",
             num(p.omega1),
             num(p.phi2),
             direction_name(p.direction),

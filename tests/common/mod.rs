@@ -86,3 +86,31 @@ pub fn gearopt_json_bytes(args: &[&str], envs: &[(&str, &str)]) -> Vec<u8> {
     );
     out.stdout
 }
+
+/// The mesh-order columns `gearopt sweep` adds to `sweep.csv` of a
+/// dimensionless design with `--orders n`, each starting with a comma.
+pub fn order_header(n: u32) -> String {
+    let mut s = String::new();
+    for stage in 1..=2 {
+        for h in 1..=n {
+            s += &format!(",stage{stage}_order{h}_dte_bn,stage{stage}_order{h}_force_kmbn");
+        }
+    }
+    s
+}
+
+/// The cells of [`order_header`] of one point, each starting with a comma.
+pub fn order_cells(p: &gearopt::analysis::sweep::SweepPoint, n: u32) -> String {
+    let mut s = String::new();
+    for stage in 1..=2u8 {
+        for h in 1..=n {
+            let o = p
+                .orders
+                .iter()
+                .find(|o| o.stage == stage && o.order == h)
+                .expect("every measured order");
+            s += &format!(",{},{}", o.dte, o.force);
+        }
+    }
+    s
+}

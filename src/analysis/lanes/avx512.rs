@@ -360,22 +360,31 @@ fn observe_block<R: Avx512Row, const L: usize>(
             _mm512_storeu_epi64(back_p, back);
         }
     }
-    for g in 0..2 {
-        // w1(q1) + dw1 q1', w2(q2) + dw2 q2' (w = ex6 f(q1) for the smooth law)
-        let dw = splat(s.obs.dw[g]);
-        push_block(&mut s.forces, g, n, |t| {
-            let y = &ys[t];
+    // The block's values first: w1(q1) + dw1 q1', w2(q2) + dw2 q2' (w = ex6
+    // f(q1) for the smooth law), and q1 + (ex2 - F1) / Omega1^2, q2 + (ex5 -
+    // F2) / Omega2^2, the quotients from the runner's table of them.
+    let dw = [splat(s.obs.dw[0]), splat(s.obs.dw[1])];
+    let mut v = [[_mm512_setzero_pd(); 4]; OBSERVE_BLOCK];
+    for (t, vt) in v.iter_mut().enumerate().take(n) {
+        let y = &ys[t];
+        for g in 0..2 {
             // SAFETY: this function's target features are the kernel's.
-            add(
-                unsafe { R::elastic_zmm(c, g, y[g], &table[rows[t]]) },
-                mul(dw, y[3 + g]),
-            )
-        });
-        // q1 + (ex2 - F1) / Omega1^2, q2 + (ex5 - F2) / Omega2^2, the
-        // quotients from the runner's table of them.
-        push_block(&mut s.dte, g, n, |t| {
-            add(ys[t][g], ld(&imposed[rows[t]][g]))
-        });
+            let e = unsafe { R::elastic_zmm(c, g, y[g], &table[rows[t]]) };
+            vt[2 + g] = add(e, mul(dw[g], y[3 + g]));
+            vt[g] = add(y[g], ld(&imposed[rows[t]][g]));
+        }
+    }
+    for g in 0..2 {
+        push_block(&mut s.forces, g, n, |t| v[t][2 + g]);
+        push_block(&mut s.dte, g, n, |t| v[t][g]);
+    }
+    if let Some(sums) = s.rows.as_mut() {
+        for t in 0..n {
+            let row = &mut sums[rows[t] / 2];
+            for (q, x) in row.iter_mut().zip(&v[t]) {
+                st(q, add(ld(q), *x));
+            }
+        }
     }
 }
 

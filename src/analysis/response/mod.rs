@@ -20,6 +20,7 @@
 mod accel;
 mod convergence;
 mod divergence;
+pub(crate) mod orders;
 mod plan;
 mod reference;
 mod stepper;
@@ -28,12 +29,14 @@ mod transient;
 mod window;
 
 pub(crate) use divergence::locate;
+pub(crate) use orders::check_orders;
+pub use orders::{DB_FLOOR, OrderAmplitude, db};
 pub use plan::Plan;
 pub use reference::{Reference, Windows, simulate_reference};
 pub(crate) use stepper::check_finite;
 pub(crate) use table::Tabulated;
 pub(crate) use transient::{Schedule, TransientState};
-pub(crate) use window::{Moments, Observables, WindowEnd, WindowSums, response_of};
+pub(crate) use window::{Moments, Observables, WindowEnd, WindowSums, order_rows, response_of};
 
 use crate::error::{Error, Result};
 use crate::model::pieces::{LawKind, PieceRow};
@@ -198,6 +201,10 @@ pub struct Response {
     pub dte_peak_to_peak: [f64; 2],
     /// Period of the steady response in system periods.
     pub period: Period,
+    /// Amplitudes of the mesh orders `1..=SimSettings::orders` of both
+    /// stages, stage 1 first (empty when no orders are measured).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub orders: Vec<OrderAmplitude>,
     /// Input torque T1 of this speed, N m: only for a design with a torque
     /// curve (omitted otherwise, so constant-torque outputs are unchanged).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -212,13 +219,16 @@ pub struct Response {
 /// Optional time history of the measurement window.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct History {
-    /// Rows `[tau, q1, q2, q3, q1', q2', q3', w1, w2]`, one per step.
-    pub rows: Vec<[f64; 9]>,
+    /// Rows `[tau, q1, q2, q3, q1', q2', q3', w1, w2, dte1, dte2]`, one per
+    /// step ([`History::COLUMNS`]).
+    pub rows: Vec<[f64; HISTORY_COLUMNS]>,
 }
 
 impl History {
-    /// Column names of [`History::rows`] (mesh forces in units of `k_im b_n`).
-    pub const COLUMNS: [&'static str; 9] = [
+    /// Column names of [`History::rows`]: the states (units `b_n`, per unit
+    /// tau), the mesh forces (units `k_im b_n`) and the kinematic dynamic
+    /// transmission errors `q_i + e_i cos(2 pi psi_i)` (units `b_n`).
+    pub const COLUMNS: [&'static str; HISTORY_COLUMNS] = [
         "tau",
         "q1",
         "q2",
@@ -228,18 +238,24 @@ impl History {
         "dq3",
         "mesh_force1",
         "mesh_force2",
+        "dte1",
+        "dte2",
     ];
 }
+
+/// Numbers in one row of a [`History`].
+pub const HISTORY_COLUMNS: usize = 11;
 
 /// Receiver of the time history of a measurement window, one row per step
 /// (a [`History`] keeps them; a writer can stream them out).
 pub trait HistorySink {
-    /// One row `[tau, q1, q2, q3, q1', q2', q3', w1, w2]` ([`History::COLUMNS`]).
-    fn row(&mut self, row: &[f64; 9]);
+    /// One row `[tau, q1, q2, q3, q1', q2', q3', w1, w2, dte1, dte2]`
+    /// ([`History::COLUMNS`]).
+    fn row(&mut self, row: &[f64; HISTORY_COLUMNS]);
 }
 
 impl HistorySink for History {
-    fn row(&mut self, row: &[f64; 9]) {
+    fn row(&mut self, row: &[f64; HISTORY_COLUMNS]) {
         self.rows.push(*row);
     }
 }
@@ -357,7 +373,7 @@ fn simulate_law<R: Tabulated>(
 
     // Measurement window.
     let obs = Observables::new(train, omega1);
-    let mut sums = WindowSums::new(&obs, &r.y, &table[r.j]);
+    let mut sums = WindowSums::new(&obs, &r.y, &table[r.j], order_rows(&plan, settings));
     let mut poincare = Vec::with_capacity((measure_tp / plan.sys_tp as u64 + 1) as usize);
     poincare.push(r.y);
     let tau0 = (settings.start_offset_tp * n_p + r.steps) as f64 * plan.h;

@@ -54,6 +54,7 @@ impl Plan {
         if n_p < 4 {
             return Err(Error::invalid("steps_per_period", n_p, "an integer >= 4"));
         }
+        super::check_orders(train, n_p, settings)?;
         let sys_tp = train.phasing().system_period_mesh_cycles;
         Ok(Plan {
             n_p,

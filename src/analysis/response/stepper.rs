@@ -66,8 +66,9 @@ pub(crate) fn check_finite(y: &[f64; 6], tau: f64, step: u64) -> Result<()> {
 /// target features (its `mul_add`s would be the runtime's software `fma`),
 /// while this method is compiled into each copy of the loop.
 pub(super) trait StepObserver<R> {
-    /// Observe the state `y` after a step, `ex` the table row at its time.
-    fn observe(&mut self, y: &[f64; 6], ex: &R);
+    /// Observe the state `y` after a step, `ex` the table row at its time,
+    /// `j` that row's (half-step) index.
+    fn observe(&mut self, y: &[f64; 6], ex: &R, j: usize);
 }
 
 /// The transient: nothing observed.
@@ -75,7 +76,7 @@ pub(super) struct Unobserved;
 
 impl<R> StepObserver<R> for Unobserved {
     #[inline(always)]
-    fn observe(&mut self, _: &[f64; 6], _: &R) {}
+    fn observe(&mut self, _: &[f64; 6], _: &R, _: usize) {}
 }
 
 /// The fixed-step integrator of one run: table, position, state.
@@ -144,7 +145,7 @@ impl<R: TableRow> Runner<'_, R> {
             );
             self.j = j1;
             self.steps += 1;
-            observe.observe(&self.y, &self.table[j1]);
+            observe.observe(&self.y, &self.table[j1], j1);
             if self.steps.is_multiple_of(n_p) {
                 check_finite(&self.y, self.steps as f64 * self.h, self.steps)?;
             }

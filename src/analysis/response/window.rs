@@ -2,6 +2,7 @@
 //! transmission error), running sums, and the [`Response`] they give.
 
 use super::convergence::period_of;
+use super::orders::{ROW_QUANTITIES, amplitudes, in_engineering_units, mesh_cycles};
 use super::stepper::{DIVERGENCE_LIMIT, StepObserver};
 use super::{Dofs, HistorySink, Plan, RK4_STEPS, Response, TransientReport};
 use crate::error::{Error, Result};
@@ -25,7 +26,7 @@ pub(super) struct WindowObserver<'a, 'h> {
 
 impl<R: TableRow> StepObserver<R> for WindowObserver<'_, '_> {
     #[inline(always)]
-    fn observe(&mut self, y: &[f64; 6], ex: &R) {
+    fn observe(&mut self, y: &[f64; 6], ex: &R, j: usize) {
         let (sums, b) = (&mut *self.sums, self.obs.backlash);
         sums.states.push(y);
         for s in 0..2 {
@@ -34,11 +35,17 @@ impl<R: TableRow> StepObserver<R> for WindowObserver<'_, '_> {
         }
         let w = self.obs.force(y, ex);
         sums.forces.push(&w);
-        sums.dte.push(&self.obs.kinematic(y, ex));
+        let k = self.obs.kinematic(y, ex);
+        sums.dte.push(&k);
+        if let Some(rows) = sums.rows.as_mut() {
+            add_row(&mut rows[j / 2], [k[0], k[1], w[0], w[1]]);
+        }
         if let Some(hst) = self.hist.as_deref_mut() {
             self.rows += 1;
             let tau = self.tau0 + self.rows as f64 * self.h;
-            hst.row(&[tau, y[0], y[1], y[2], y[3], y[4], y[5], w[0], w[1]]);
+            hst.row(&[
+                tau, y[0], y[1], y[2], y[3], y[4], y[5], w[0], w[1], k[0], k[1],
+            ]);
         }
     }
 }
@@ -155,6 +162,14 @@ impl Observables {
     }
 }
 
+/// Add one step's `[dte1, dte2, force1, force2]` into its row's sums.
+#[inline(always)]
+fn add_row(row: &mut [f64; ROW_QUANTITIES], v: [f64; ROW_QUANTITIES]) {
+    for (a, x) in row.iter_mut().zip(v) {
+        *a += x;
+    }
+}
+
 /// Running sums of one measurement window.
 pub(crate) struct WindowSums {
     pub(crate) states: Moments<6>,
@@ -164,18 +179,34 @@ pub(crate) struct WindowSums {
     pub(crate) back: [u64; 2],
     pub(crate) forces: Moments<2>,
     pub(crate) dte: Moments<2>,
+    /// Per full-step row of the table (one system period), the sums of
+    /// `[dte1, dte2, force1, force2]` over the window's visits, when mesh
+    /// orders are measured ([`SimSettings::orders`] > 0).
+    pub(crate) rows: Option<Vec<[f64; ROW_QUANTITIES]>>,
 }
 
 impl WindowSums {
-    /// Empty sums shifted by the window's first state `y` (excitation `ex`).
-    pub(crate) fn new<R: TableRow>(obs: &Observables, y: &[f64; 6], ex: &R) -> Self {
+    /// Empty sums shifted by the window's first state `y` (excitation `ex`),
+    /// with `n_rows` rows of order sums (none when 0).
+    pub(crate) fn new<R: TableRow>(obs: &Observables, y: &[f64; 6], ex: &R, n_rows: usize) -> Self {
         WindowSums {
             states: Moments::new(*y),
             sep: [0; 2],
             back: [0; 2],
             forces: Moments::new(obs.force(y, ex)),
             dte: Moments::new(obs.kinematic(y, ex)),
+            rows: (n_rows > 0).then(|| vec![[0.0; ROW_QUANTITIES]; n_rows]),
         }
+    }
+}
+
+/// Rows of order sums a window of `plan` keeps: one per full step of the
+/// system period when `settings` asks for orders, else none.
+pub(crate) fn order_rows(plan: &Plan, settings: &SimSettings) -> usize {
+    if settings.orders > 0 {
+        plan.n_p as usize * plan.sys_tp as usize
+    } else {
+        0
     }
 }
 
@@ -216,6 +247,7 @@ pub(crate) fn response_of(
         back,
         forces,
         dte,
+        rows,
     } = sums;
     let total = measure_tp * plan.n_p as u64;
     let n = total as f64;
@@ -249,6 +281,11 @@ pub(crate) fn response_of(
         dte_std_dev: dte.std_dev(n),
         dte_peak_to_peak: std::array::from_fn(|i| dte.hi[i] - dte.lo[i]),
         period: period_of(&poincare, settings.period_tol, settings.max_period),
+        orders: rows.map_or_else(Vec::new, |r| {
+            let mut a = amplitudes(&r, total, mesh_cycles(train), train.teeth, settings.orders);
+            in_engineering_units(&mut a, train, omega1);
+            a
+        }),
         input_torque_nm: train
             .torque
             .as_ref()
