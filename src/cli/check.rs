@@ -306,6 +306,22 @@ pub fn print_check(r: &CheckReport) -> Result<()> {
     };
     outln!("Phasing check of {} (teeth {z1}/{z2}/{z3}/{z4})", r.design)?;
     outln!("  Decision: {}", r.decision)?;
+    if let (Some(what), Some(w), Some(z), Some(u)) = (
+        &r.objective.describe,
+        r.reduction_vs_worst_db,
+        r.reduction_vs_zero_db,
+        r.uncertainty_db,
+    ) {
+        outln!("  objective ({}): {what}", r.objective.kind)?;
+        outln!(
+            "  reduction against the worst mounting: {} dB +/- {} dB; against phi2 = 0 (as drawn): {} dB \
+             +/- {} dB",
+            f2(w),
+            f2(u),
+            f2(z),
+            f2(u)
+        )?;
+    }
     outln!(
         "  reduction against the worst mounting: {} % +/- {} % (best phi2 = {}, worst phi2 = {}); \
          against phi2 = 0 (as drawn): {} % +/- {} %",
@@ -392,6 +408,14 @@ pub fn print_check(r: &CheckReport) -> Result<()> {
         )?;
     }
     outln!("  convergence: {}", o.stop_reason)?;
+    if o.kind == "order-peak" {
+        outln!(
+            "  the peak: J is the largest level over the band, so the converged grid resolves the peak \
+             (on the grid twice as dense it moves by {} %, {} dB)",
+            f2(o.grid_change_pct),
+            f2(gearopt::design::objective::db_of_reduction(-o.grid_change_pct).abs())
+        )?;
+    }
     let doubled = match (o.stiffness_change_pct, o.stiffness_change_reduction_pp) {
         (Some(a), Some(b)) if o.stiffness_mode == "slices" => {
             format!("doubled slices {} % / {} pp", f2(a), f2(b))

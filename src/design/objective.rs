@@ -17,11 +17,12 @@
 //! until `J` and the reduction against the worst phasing stop moving.
 
 use crate::analysis::lanes;
+use crate::analysis::response::OrderAmplitude;
 use crate::analysis::sweep::{Direction, Progress, Sweep, SweepPoint, sweep, sweep_pair};
 use crate::design::memo;
 use crate::design::steady::{self, Source};
 use crate::error::{Error, Result};
-use crate::input::{Directions, SteadyState};
+use crate::input::{Directions, ObjectiveSpec, OrderAggregate, OrderQuantity, SteadyState};
 use crate::model::GearTrain;
 use crate::settings::SimSettings;
 use serde::Serialize;
@@ -37,7 +38,7 @@ pub fn sweep_of(d: Directions) -> Sweep {
 }
 
 /// One speed of one branch of an evaluation.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct BranchPoint {
     /// Stage-1 dimensionless mesh frequency.
     pub omega1: f64,
@@ -63,13 +64,24 @@ pub struct BranchPoint {
     /// How the steady state was found (omitted from JSON for the integration).
     #[serde(default, skip_serializing_if = "Source::is_integration")]
     pub source: Source,
+    /// The mesh-order amplitudes of the point (an order objective's; empty
+    /// and omitted from JSON otherwise).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub orders: Vec<OrderAmplitude>,
 }
 
 impl BranchPoint {
-    fn new(p: &SweepPoint, weights: &[f64; 6]) -> Self {
+    fn new(p: &SweepPoint, weights: &[f64; 6], measure: &Measure) -> Self {
         BranchPoint {
             omega1: p.omega1,
-            value: weighted(&p.rms.to_array(), weights),
+            value: match measure {
+                Measure::Rms => weighted(&p.rms.to_array(), weights),
+                Measure::Orders(m) => m.level(&p.orders),
+            },
+            orders: match measure {
+                Measure::Rms => Vec::new(),
+                Measure::Orders(_) => p.orders.clone(),
+            },
             rms: p.rms.to_array(),
             mesh_force_std_dev: p.mesh_force_std_dev,
             deflection_std_dev: p.deflection_std_dev,
@@ -93,6 +105,189 @@ impl BranchPoint {
             }
         })
     }
+}
+
+/// What a band objective measures at each point and how it combines the
+/// points (docs/advice.md section 1b).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Measure {
+    /// `sum_i w_i RMS_i`, averaged over the speeds and branches (default).
+    #[default]
+    Rms,
+    /// Mesh-order levels.
+    Orders(OrderMeasure),
+}
+
+impl Measure {
+    /// Whether this is [`Measure::Rms`] (serde's skip test: an RMS objective
+    /// serialises as before).
+    pub fn is_rms(&self) -> bool {
+        *self == Measure::Rms
+    }
+
+    /// The measure of a design's `[advisor] objective` on `band` (Omega1)
+    /// of `train`: the speed range converted to Omega1, refused on a
+    /// dimensionless design or outside the band.
+    pub fn of(spec: &ObjectiveSpec, train: &GearTrain, band: [f64; 2]) -> Result<Measure> {
+        let ObjectiveSpec::Orders(o) = spec else {
+            return Ok(Measure::Rms);
+        };
+        let omega_range = match o.speed_range_rpm {
+            None => None,
+            Some([lo, hi]) => {
+                let Some(p) = train.physical.as_ref() else {
+                    return Err(Error::invalid(
+                        "advisor.speed_range_rpm",
+                        format!("[{lo}, {hi}]"),
+                        "a physical design (a dimensionless one has no rpm)",
+                    ));
+                };
+                let range = [p.omega1_from_rpm(lo), p.omega1_from_rpm(hi)];
+                if range[1] < band[0] || range[0] > band[1] {
+                    return Err(Error::invalid(
+                        "advisor.speed_range_rpm",
+                        format!("[{lo}, {hi}]"),
+                        format!(
+                            "a range overlapping the operating band [{}, {}] rpm",
+                            p.rpm_from_omega1(band[0]),
+                            p.rpm_from_omega1(band[1])
+                        ),
+                    ));
+                }
+                Some(range)
+            }
+        };
+        Ok(Measure::Orders(OrderMeasure {
+            aggregate: o.aggregate,
+            quantity: o.quantity,
+            orders: o.orders.clone(),
+            stages: o.stages.clone(),
+            omega_range,
+        }))
+    }
+
+    /// The highest mesh order it needs measured (0 for none).
+    pub fn max_order(&self) -> u32 {
+        match self {
+            Measure::Rms => 0,
+            Measure::Orders(m) => m.orders.iter().copied().max().unwrap_or(0),
+        }
+    }
+
+    /// Whether the point at `omega1` counts (inside the speed range).
+    fn counts(&self, omega1: f64) -> bool {
+        match self {
+            Measure::Orders(OrderMeasure {
+                omega_range: Some([lo, hi]),
+                ..
+            }) => omega1 >= *lo && omega1 <= *hi,
+            _ => true,
+        }
+    }
+
+    /// `J` of the counted points' values: their mean (RMS), their largest
+    /// (order peak) or the square root of their mean square (order energy).
+    fn combine(&self, values: impl Iterator<Item = f64>) -> f64 {
+        let (mut n, mut sum, mut sum_sq, mut max) = (0usize, 0.0, 0.0, 0.0f64);
+        for v in values {
+            n += 1;
+            sum += v;
+            sum_sq += v * v;
+            max = max.max(v);
+        }
+        if n == 0 {
+            return 0.0;
+        }
+        match self {
+            Measure::Rms => sum / n as f64,
+            Measure::Orders(m) => match m.aggregate {
+                OrderAggregate::Peak => max,
+                OrderAggregate::Energy => (sum_sq / n as f64).sqrt(),
+            },
+        }
+    }
+}
+
+/// The settings of an order objective, resolved for one train.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct OrderMeasure {
+    /// Peak or energy mean over the band.
+    pub aggregate: OrderAggregate,
+    /// The signal whose orders count.
+    pub quantity: OrderQuantity,
+    /// The mesh orders that count.
+    pub orders: Vec<u32>,
+    /// The stages whose orders count.
+    pub stages: Vec<u8>,
+    /// The speeds that count, Omega1 `[lo, hi]` (all when `None`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub omega_range: Option<[f64; 2]>,
+}
+
+impl OrderMeasure {
+    /// One point's level of the chosen orders and stages: the largest
+    /// amplitude (peak) or the root of their summed squares (energy), in um
+    /// or N for a physical design (so that the stages add in one unit),
+    /// else in `b_n` or `k_im b_n`.
+    pub fn level(&self, orders: &[OrderAmplitude]) -> f64 {
+        let chosen = orders
+            .iter()
+            .filter(|o| self.stages.contains(&o.stage) && self.orders.contains(&o.order))
+            .map(|o| match self.quantity {
+                OrderQuantity::Dte => o.dte_um.unwrap_or(o.dte),
+                OrderQuantity::Force => o.force_n.unwrap_or(o.force),
+            });
+        match self.aggregate {
+            OrderAggregate::Peak => chosen.fold(0.0, f64::max),
+            OrderAggregate::Energy => chosen.map(|a| a * a).sum::<f64>().sqrt(),
+        }
+    }
+
+    /// The objective in words, e.g. "orders 1 and 2 of stages 1 and 2,
+    /// dynamic mesh force, peak over 2000-16000 rpm", `band` the speeds
+    /// that count as text.
+    pub fn phrase(&self, band: &str) -> String {
+        let list = |v: Vec<String>| match v.len() {
+            1 => v[0].clone(),
+            n => format!("{} and {}", v[..n - 1].join(", "), v[n - 1]),
+        };
+        let orders = list(self.orders.iter().map(u32::to_string).collect());
+        let stages = list(self.stages.iter().map(u8::to_string).collect());
+        format!(
+            "order{} {orders} of stage{} {stages}, {}, {} over {band}",
+            if self.orders.len() > 1 { "s" } else { "" },
+            if self.stages.len() > 1 { "s" } else { "" },
+            self.quantity.words(),
+            match self.aggregate {
+                OrderAggregate::Peak => "peak",
+                OrderAggregate::Energy => "energy mean",
+            }
+        )
+    }
+
+    /// The unit of [`OrderMeasure::level`] and its dB reference.
+    pub fn unit(&self, physical: bool) -> &'static str {
+        match (self.quantity, physical) {
+            (OrderQuantity::Dte, true) => "um",
+            (OrderQuantity::Force, true) => "N",
+            (OrderQuantity::Dte, false) => "b_n",
+            (OrderQuantity::Force, false) => "k_m b_n",
+        }
+    }
+}
+
+/// A reduction of a level by `pct` % as dB: `-20 log10(1 - pct / 100)`
+/// (an increase for a negative `pct`).
+pub fn db_of_reduction(pct: f64) -> f64 {
+    -20.0 * (1.0 - pct / 100.0).max(1e-12).log10()
+}
+
+/// The uncertainty in dB of a reduction of `pct` % +/- `pp` percentage
+/// points: the larger distance from its dB to the dB of either end.
+pub fn db_uncertainty(pct: f64, pp: f64) -> f64 {
+    let mid = db_of_reduction(pct);
+    (db_of_reduction(pct + pp) - mid).max(mid - db_of_reduction(pct - pp))
 }
 
 /// `sum_i w_i x_i`.
@@ -223,6 +418,11 @@ pub struct BandObjective {
         skip_serializing_if = "SteadyState::is_integrate"
     )]
     pub steady_state: SteadyState,
+    /// What each point contributes and how the band combines the points:
+    /// the weighted RMS (default, omitted from JSON) or mesh-order levels
+    /// ([`BandObjective::with_measure`]).
+    #[serde(default, skip_serializing_if = "Measure::is_rms")]
+    pub measure: Measure,
 }
 
 /// Default weights: RMS of `q1'` and `q2'` (the paper's vibration intensity).
@@ -284,7 +484,25 @@ impl BandObjective {
             directions,
             settings,
             steady_state: SteadyState::Integrate,
+            measure: Measure::Rms,
         })
+    }
+
+    /// The same objective measuring `measure`: an order measure has the
+    /// windows sum its orders (`SimSettings::orders`), and at least one
+    /// speed of the grid must count.
+    pub fn with_measure(mut self, measure: Measure) -> Result<Self> {
+        self.settings.orders = measure.max_order();
+        if !self.speeds.iter().any(|&w| measure.counts(w)) {
+            return Err(Error::invalid(
+                "advisor.speed_range_rpm",
+                "no speed of the grid",
+                "a range that holds at least one speed of the objective's grid (widen it, or \
+                 set more advisor.speeds)",
+            ));
+        }
+        self.measure = measure;
+        Ok(self)
     }
 
     /// The same objective finding its steady states as `mode` says:
@@ -423,7 +641,7 @@ impl BandObjective {
                         .zip(src)
                         .map(|(p, &source)| BranchPoint {
                             source,
-                            ..BranchPoint::new(p, &self.weights)
+                            ..BranchPoint::new(p, &self.weights, &self.measure)
                         })
                         .collect();
                     if dir == Direction::Down {
@@ -431,15 +649,27 @@ impl BandObjective {
                     }
                     branches.push((dir, b));
                 }
-                let total: f64 = branches
-                    .iter()
-                    .flat_map(|(_, b)| b.iter().map(|p| p.value))
-                    .sum();
-                let count = (branches.len() * n) as f64;
+                let value = match self.measure {
+                    // Summed and divided as before (the same bits).
+                    Measure::Rms => {
+                        let total: f64 = branches
+                            .iter()
+                            .flat_map(|(_, b)| b.iter().map(|p| p.value))
+                            .sum();
+                        total / (branches.len() * n) as f64
+                    }
+                    _ => self.measure.combine(
+                        branches
+                            .iter()
+                            .flat_map(|(_, b)| b.iter())
+                            .filter(|p| self.measure.counts(p.omega1))
+                            .map(|p| p.value),
+                    ),
+                };
                 BandEval {
                     phi2: phi,
                     branches,
-                    value: total / count,
+                    value,
                 }
             })
             .collect()

@@ -131,6 +131,102 @@ impl RankBy {
     }
 }
 
+/// Which signal an order objective measures (`[advisor] quantity`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OrderQuantity {
+    /// The kinematic dynamic transmission error (um; `b_n`).
+    Dte,
+    /// The dynamic mesh force (N; `k_im b_n`, default).
+    Force,
+}
+
+impl OrderQuantity {
+    /// The word of the design file.
+    pub fn name(self) -> &'static str {
+        match self {
+            OrderQuantity::Dte => "dte",
+            OrderQuantity::Force => "force",
+        }
+    }
+
+    /// What it is, in words.
+    pub fn words(self) -> &'static str {
+        match self {
+            OrderQuantity::Dte => "dynamic transmission error",
+            OrderQuantity::Force => "dynamic mesh force",
+        }
+    }
+}
+
+/// How an order objective combines the levels over the band.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OrderAggregate {
+    /// The largest level over the speeds, branches and chosen orders
+    /// (`"order-peak"`).
+    Peak,
+    /// The energy mean over the speeds and branches of the chosen orders'
+    /// combined level (`"order-energy"`).
+    Energy,
+}
+
+/// An objective of mesh-order levels (`[advisor] objective = "order-peak"`
+/// or `"order-energy"`; docs/advice.md section 1b).
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct OrderObjective {
+    /// Peak or energy mean over the band.
+    pub aggregate: OrderAggregate,
+    /// The signal whose orders count.
+    pub quantity: OrderQuantity,
+    /// The mesh orders that count (each in 1..=12; default `[1, 2]`).
+    pub orders: Vec<u32>,
+    /// The stages whose orders count (`[1, 2]` by default).
+    pub stages: Vec<u8>,
+    /// Input speeds where the noise is heard, rpm `[lo, hi]` (physical
+    /// designs; default the whole band): only the points in it count, the
+    /// sweeps still run the whole band.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speed_range_rpm: Option<[f64; 2]>,
+}
+
+impl OrderObjective {
+    /// The highest order it needs measured.
+    pub fn max_order(&self) -> u32 {
+        self.orders.iter().copied().max().unwrap_or(1)
+    }
+}
+
+/// What the band objective measures (`[advisor] objective`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase", tag = "kind")]
+pub enum ObjectiveSpec {
+    /// The weighted RMS of the states (`"rms"`, default).
+    #[default]
+    Rms,
+    /// Mesh-order levels.
+    #[serde(rename = "orders")]
+    Orders(OrderObjective),
+}
+
+impl ObjectiveSpec {
+    /// The design file's word: `rms`, `order-peak` or `order-energy`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ObjectiveSpec::Rms => "rms",
+            ObjectiveSpec::Orders(o) => match o.aggregate {
+                OrderAggregate::Peak => "order-peak",
+                OrderAggregate::Energy => "order-energy",
+            },
+        }
+    }
+
+    /// Whether this is the default, [`ObjectiveSpec::Rms`].
+    pub fn is_rms(&self) -> bool {
+        *self == ObjectiveSpec::Rms
+    }
+}
+
 /// Settings of the phasing screen and search (`[advisor]`). The objective
 /// they define is documented in docs/advice.md.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -183,6 +279,12 @@ pub struct AdvisorSpec {
     /// Omitted from JSON at its default.
     #[serde(skip_serializing_if = "RankBy::is_pareto")]
     pub rank_by: RankBy,
+    /// What the band objective measures: the weighted RMS (`"rms"`,
+    /// default) or mesh-order levels (`"order-peak"`, `"order-energy"`,
+    /// with `quantity`, `orders`, `stages`, `speed_range_rpm`). Omitted
+    /// from JSON at its default.
+    #[serde(skip_serializing_if = "ObjectiveSpec::is_rms")]
+    pub objective: ObjectiveSpec,
 }
 
 impl Default for AdvisorSpec {
@@ -202,6 +304,7 @@ impl Default for AdvisorSpec {
             mounting_tolerance_deg: 0.5,
             steady_state: SteadyState::Auto,
             rank_by: RankBy::Pareto,
+            objective: ObjectiveSpec::Rms,
         }
     }
 }
@@ -223,6 +326,107 @@ pub(super) struct RawAdvisor {
     pub(super) mounting_tolerance_deg: Option<f64>,
     pub(super) steady_state: Option<String>,
     pub(super) rank_by: Option<String>,
+    pub(super) objective: Option<String>,
+    pub(super) quantity: Option<String>,
+    pub(super) orders: Option<Vec<i64>>,
+    pub(super) stages: Option<Vec<i64>>,
+    pub(super) speed_range_rpm: Option<Vec<f64>>,
+}
+
+/// The objective of `[advisor]`: its kind and, for an order objective, the
+/// signal, orders, stages and speed range; the order keys are refused with
+/// the RMS objective (they would be ignored).
+fn check_objective(r: &RawAdvisor) -> Result<ObjectiveSpec> {
+    let aggregate = match r.objective.as_deref() {
+        None | Some("rms") => None,
+        Some("order-peak") => Some(OrderAggregate::Peak),
+        Some("order-energy") => Some(OrderAggregate::Energy),
+        Some(w) => {
+            return Err(Error::invalid(
+                "advisor.objective",
+                format!("{w:?}"),
+                "one of \"rms\", \"order-peak\", \"order-energy\"",
+            ));
+        }
+    };
+    let Some(aggregate) = aggregate else {
+        for (field, given) in [
+            ("advisor.quantity", r.quantity.is_some()),
+            ("advisor.orders", r.orders.is_some()),
+            ("advisor.stages", r.stages.is_some()),
+            ("advisor.speed_range_rpm", r.speed_range_rpm.is_some()),
+        ] {
+            if given {
+                return Err(Error::invalid(
+                    field,
+                    "given",
+                    "only with objective = \"order-peak\" or \"order-energy\" (the RMS \
+                     objective has no orders)",
+                ));
+            }
+        }
+        return Ok(ObjectiveSpec::Rms);
+    };
+    let quantity = match r.quantity.as_deref() {
+        None | Some("force") => OrderQuantity::Force,
+        Some("dte") => OrderQuantity::Dte,
+        Some(w) => {
+            return Err(Error::invalid(
+                "advisor.quantity",
+                format!("{w:?}"),
+                "one of \"force\", \"dte\"",
+            ));
+        }
+    };
+    let list = |field: &str, v: &Option<Vec<i64>>, dflt: &[u32], hi: u32| -> Result<Vec<u32>> {
+        let Some(v) = v else { return Ok(dflt.to_vec()) };
+        if v.is_empty() {
+            return Err(Error::invalid(field, "[]", "a non-empty list"));
+        }
+        let mut out: Vec<u32> = Vec::with_capacity(v.len());
+        for &x in v {
+            let x = check_int(field, x, (1, hi))?;
+            if out.contains(&x) {
+                return Err(Error::invalid(field, format!("{v:?}"), "no value twice"));
+            }
+            out.push(x);
+        }
+        out.sort_unstable();
+        Ok(out)
+    };
+    let orders = list(
+        "advisor.orders",
+        &r.orders,
+        &[1, 2],
+        crate::settings::MAX_ORDERS,
+    )?;
+    let stages = list("advisor.stages", &r.stages, &[1, 2], 2)?
+        .into_iter()
+        .map(|s| s as u8)
+        .collect();
+    let speed_range_rpm = match &r.speed_range_rpm {
+        None => None,
+        Some(v) => {
+            let [lo, hi] = each::<2>("advisor.speed_range_rpm", v.clone(), |f, x| {
+                check_interval(f, x, (0.0, false), (1e7, true))
+            })?;
+            if lo >= hi {
+                return Err(Error::invalid(
+                    "advisor.speed_range_rpm",
+                    format!("[{lo}, {hi}]"),
+                    "[lo, hi] with lo < hi",
+                ));
+            }
+            Some([lo, hi])
+        }
+    };
+    Ok(ObjectiveSpec::Orders(OrderObjective {
+        aggregate,
+        quantity,
+        orders,
+        stages,
+        speed_range_rpm,
+    }))
 }
 
 /// Largest weight of `advisor.weights`: only the ratios of the weights
@@ -232,6 +436,7 @@ pub const MAX_WEIGHT: f64 = 1e6;
 pub(super) fn check_advisor(raw: Option<RawAdvisor>) -> Result<AdvisorSpec> {
     let d = AdvisorSpec::default();
     let Some(r) = raw else { return Ok(d) };
+    let objective = check_objective(&r)?;
     let weights = match r.weights {
         None => d.weights,
         Some(w) => {
@@ -285,6 +490,7 @@ pub(super) fn check_advisor(raw: Option<RawAdvisor>) -> Result<AdvisorSpec> {
         })?,
     };
     Ok(AdvisorSpec {
+        objective,
         steady_state,
         rank_by,
         speeds: match r.speeds {

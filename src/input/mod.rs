@@ -195,7 +195,9 @@ pub struct PhysicalSpec {
 /// [0, 1_000_000] Tp or `"auto"`): the solver's own setting types.
 pub use crate::settings::{StepsPerPeriod, Transient as TransientSpec};
 
-pub use advisor::{Directions, RankBy, SteadyState};
+pub use advisor::{
+    Directions, ObjectiveSpec, OrderAggregate, OrderObjective, OrderQuantity, RankBy, SteadyState,
+};
 
 /// Read, parse and check a design file.
 pub fn load_design(path: &Path) -> Result<Design> {

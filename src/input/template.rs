@@ -887,6 +887,47 @@ const KEYS: &[Key] = &[
          \"pareto\".",
         "\"pareto\"",
     ),
+    key(
+        "advisor",
+        "objective",
+        Both,
+        "What the band objective measures: \"rms\" (the weighted RMS of the states, \
+         advisor.weights), \"order-peak\" (the largest level of the chosen mesh orders over \
+         the band, dB) or \"order-energy\" (their energy mean over the band, dB); default \
+         \"rms\". The keys below apply to the order objectives only.",
+        "\"rms\"",
+    ),
+    key(
+        "advisor",
+        "quantity",
+        Both,
+        "Order objectives: \"force\" (dynamic mesh force, N) or \"dte\" (dynamic \
+         transmission error, um); default \"force\".",
+        "\"force\"",
+    ),
+    key(
+        "advisor",
+        "orders",
+        Both,
+        "Order objectives: the mesh orders that count, each an integer in [1, 12]; default \
+         [1, 2].",
+        "[1, 2]",
+    ),
+    key(
+        "advisor",
+        "stages",
+        Both,
+        "Order objectives: the stages whose orders count, 1 and/or 2; default [1, 2].",
+        "[1, 2]",
+    ),
+    key(
+        "advisor",
+        "speed_range_rpm",
+        Physical,
+        "Order objectives: input speeds [lo, hi] (rpm) where the noise is heard; only the \
+         points in it count (the sweeps still run the whole band); default the whole band.",
+        "[2000.0, 16000.0]",
+    ),
 ];
 
 /// The sections in the order a template writes them, with a one-line title.

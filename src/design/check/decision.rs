@@ -5,6 +5,9 @@ use super::*;
 
 /// What the decision sentence is made of.
 pub(super) struct DecisionInputs {
+    /// An order objective in words (`None` for the RMS objective): its
+    /// reductions are stated in dB first.
+    pub(super) order: Option<String>,
     pub(super) matters: bool,
     pub(super) rule_matters: bool,
     pub(super) reduction: f64,
@@ -54,10 +57,53 @@ pub(super) fn decision_text(d: &DecisionInputs) -> String {
                 m.angle_deg, d.tolerance_deg, m.period_deg
             ),
         };
+        if let Some(order) = &d.order {
+            return format!(
+                "{what}: {order}: {:.2} dB +/- {:.2} dB below the worst mounting ({:.1} % +/- {:.1} % of the \
+                 level); the tolerance costs at most {:.2} dB.{caveat}",
+                db_of_reduction(d.mounting_reduction),
+                db_uncertainty(d.mounting_reduction, d.uncertainty_pp),
+                d.mounting_reduction,
+                d.uncertainty_pp,
+                db_of_reduction(d.tolerance_loss_pct)
+            );
+        }
         format!(
             "{what}: {:.1} % +/- {:.1} % less vibration over the band than the worst mounting; the tolerance \
              costs at most {:.1} %.{caveat}",
             d.mounting_reduction, d.uncertainty_pp, d.tolerance_loss_pct
+        )
+    } else if let Some(order) = &d.order {
+        let gain = format!(
+            "{:.2} dB ({:.2} % of the level)",
+            db_of_reduction(d.reduction),
+            d.reduction
+        );
+        let why = if d.reduction <= d.spread_threshold_pct {
+            format!(
+                "{order}: the best mounting gains only {gain} over the worst (threshold {} %)",
+                d.spread_threshold_pct
+            )
+        } else if d.reduction <= d.uncertainty_pp {
+            format!(
+                "{order}: the best mounting's gain of {gain} is within the numerical uncertainty of \
+                 +/- {:.2} dB",
+                db_uncertainty(d.reduction, d.uncertainty_pp)
+            )
+        } else {
+            format!(
+                "{order}: the best mounting's gain of {gain} is less than the {:.2} dB the mounting \
+                 tolerance can cost",
+                db_of_reduction(d.tolerance_loss_pct)
+            )
+        };
+        format!(
+            "Phasing does not matter for this set: any mounting will do ({why}{}).{caveat}",
+            if d.rule_matters {
+                ", although the gcd rule alone would call it worth optimising"
+            } else {
+                ""
+            }
         )
     } else {
         let why = if d.reduction <= d.spread_threshold_pct {

@@ -35,7 +35,8 @@ pub use work::{ESTIMATE_BRENT_EVALS, ESTIMATE_LEVELS, band_loads_work, check_wor
 use crate::analysis::response::Plan;
 use crate::analysis::sweep::Progress;
 use crate::design::objective::{
-    BandEval, BandObjective, GridLevel, GridSettings, converge_grid, start_speeds,
+    BandEval, BandObjective, GridLevel, GridSettings, Measure, converge_grid, db_of_reduction,
+    db_uncertainty, start_speeds,
 };
 use crate::design::resonance::{Crossing, crossings};
 use crate::design::search::{
@@ -80,6 +81,16 @@ pub struct Sensitivity {
 /// (`check --json`'s `objective`).
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct ObjectiveSummary {
+    /// What the objective measures: `rms`, `order-peak` or `order-energy`
+    /// (`[advisor] objective`).
+    pub kind: String,
+    /// An order objective in words (what counts, over which speeds).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub describe: Option<String>,
+    /// The unit of an order objective's `J` (um, N; `b_n`, `k_m b_n` for a
+    /// dimensionless design); its reductions are also given in dB.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unit: Option<String>,
     /// Number of speeds of the final grid.
     pub speeds: usize,
     /// The speeds as input rpm (physical designs).
@@ -254,6 +265,19 @@ pub struct CheckReport {
     pub reduction_vs_zero_pct: f64,
     /// Numerical uncertainty of both reductions (pp).
     pub uncertainty_pp: f64,
+    /// An order objective's reduction against the worst phasing in dB
+    /// (`20 log10(J_worst / J_best)`); omitted for the RMS objective.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reduction_vs_worst_db: Option<f64>,
+    /// The same against phi2 = 0 (as drawn), dB.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reduction_vs_zero_db: Option<f64>,
+    /// The uncertainty of the reductions in dB.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty_db: Option<f64>,
+    /// The tolerance loss in dB.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance_loss_db: Option<f64>,
     /// Largest loss against the optimum within the mounting tolerance (%).
     pub tolerance_loss_pct: f64,
     /// Manufacturable resolution of the mounting angle (degrees): the
@@ -393,10 +417,9 @@ pub fn start_objective(
             start_speeds(band, &marks)
         }
     };
-    Ok(
-        BandObjective::uniform(band, n, adv.weights, adv.directions, *settings)?
-            .with_steady_state(adv.steady_state, train),
-    )
+    BandObjective::uniform(band, n, adv.weights, adv.directions, *settings)?
+        .with_steady_state(adv.steady_state, train)
+        .with_measure(Measure::of(&adv.objective, train, band)?)
 }
 
 /// Points at which the objective is evaluated across the tolerance band of
@@ -490,7 +513,29 @@ pub fn check_design_with(
         .max(sensitivity.worst_loss_pct);
     let matters = reduction > bar;
     let mounting_reduction = pct(o.worst, at_round);
+    let band_words = match band_rpm {
+        Some([lo, hi]) => format!("{lo:.0}-{hi:.0} rpm"),
+        None => format!("Omega1 {:.4}-{:.4}", band[0], band[1]),
+    };
+    let order_words = match &grid.objective.measure {
+        Measure::Orders(m) => {
+            let counted = match m.omega_range {
+                Some([lo, hi]) => match train.physical.as_ref() {
+                    Some(p) => format!(
+                        "{:.0}-{:.0} rpm",
+                        p.rpm_from_omega1(lo),
+                        p.rpm_from_omega1(hi)
+                    ),
+                    None => format!("Omega1 {lo:.4}-{hi:.4}"),
+                },
+                None => band_words.clone(),
+            };
+            Some(m.phrase(&counted))
+        }
+        Measure::Rms => None,
+    };
     let decision = decision_text(&DecisionInputs {
+        order: order_words.clone(),
         matters,
         rule_matters,
         reduction,
@@ -519,7 +564,15 @@ pub fn check_design_with(
         [&best_eval, &checks.fine_best],
     );
     let (harmonics, stiffness_mode) = stiffness_of(design, train);
+    let is_order = order_words.is_some();
+    let db = |x: f64| is_order.then(|| db_of_reduction(x));
     let summary = ObjectiveSummary {
+        kind: design.advisor.objective.name().to_string(),
+        describe: order_words,
+        unit: match &grid.objective.measure {
+            Measure::Orders(m) => Some(m.unit(train.physical.is_some()).to_string()),
+            Measure::Rms => None,
+        },
         speeds: grid.objective.speeds.len(),
         speed_rpm: train.physical.as_ref().map(|p| {
             let speeds = grid.objective.speeds.iter();
@@ -561,6 +614,10 @@ pub fn check_design_with(
         reduction_vs_worst_pct: reduction,
         reduction_vs_zero_pct: search.reduction_vs_zero_pct,
         uncertainty_pp,
+        reduction_vs_worst_db: db(reduction),
+        reduction_vs_zero_db: db(search.reduction_vs_zero_pct),
+        uncertainty_db: is_order.then(|| db_uncertainty(reduction, uncertainty_pp)),
+        tolerance_loss_db: db(sensitivity.worst_loss_pct),
         tolerance_loss_pct: sensitivity.worst_loss_pct,
         resolution_deg: res,
         mounting_angle_deg: matters.then_some(mounting.angle_deg),
@@ -808,6 +865,7 @@ mod tests {
 
     fn inputs(reduction: f64, unc: f64, tol: f64) -> DecisionInputs {
         DecisionInputs {
+            order: None,
             matters: reduction > 1.0_f64.max(unc).max(tol),
             rule_matters: true,
             reduction,
@@ -846,5 +904,38 @@ mod tests {
         assert!(tol.contains("mounting tolerance can cost"), "{tol}");
         let unc = decision_text(&inputs(1.5, 2.0, 0.1));
         assert!(unc.contains("numerical uncertainty"), "{unc}");
+        // An order objective: named, and its gain in dB first (2.8 % of the
+        // level is 0.25 dB; 0.3 pp around it 0.03 dB).
+        let order = |r, u, t| {
+            decision_text(&DecisionInputs {
+                order: Some(
+                    "order 1 of stage 1, dynamic mesh force, peak over 2000-16000 rpm".into(),
+                ),
+                ..inputs(r, u, t)
+            })
+        };
+        let yes = order(2.9, 0.3, 0.4);
+        assert!(
+            yes.contains("order 1 of stage 1, dynamic mesh force, peak over 2000-16000 rpm: 0.25 dB +/- 0.03 dB below the worst mounting (2.8 % +/- 0.3 %"),
+            "{yes}"
+        );
+        let no = order(0.18, 0.05, 0.1);
+        assert!(
+            no.contains("gains only 0.02 dB (0.18 % of the level)"),
+            "{no}"
+        );
+    }
+
+    #[test]
+    fn reductions_in_db_are_level_ratios() {
+        // Half the level is 6.02 dB; a 10 % reduction 0.915 dB, +/- 1 pp
+        // about 0.1 dB; an increase is negative.
+        assert!((db_of_reduction(50.0) - 20.0 * 2f64.log10()).abs() < 1e-12);
+        assert!((db_of_reduction(10.0) - 0.915_149).abs() < 1e-6);
+        assert!(
+            (db_uncertainty(10.0, 1.0) - (db_of_reduction(11.0) - db_of_reduction(10.0))).abs()
+                < 1e-12
+        );
+        assert!(db_of_reduction(-10.0) < 0.0);
     }
 }

@@ -37,6 +37,7 @@ pub use work::{ESTIMATE_LOOP_BANDS, analysis_work, set_work};
 use crate::analysis::sweep::Progress;
 use crate::design::check::{CheckReport, check_design};
 use crate::design::enumerate::{EnumerateSettings, ToothSet, enumerate};
+use crate::design::objective::{Measure, weighted};
 use crate::design::rate::SizingKv;
 use crate::design::sizing::{SizingLimits, SizingOutcome, StageSize, size_train};
 use crate::error::{Error, Result};
@@ -109,8 +110,15 @@ pub struct Candidate {
     /// the model's `K_v`, ...): base designs with a `[rating]` section.
     pub sizing_loop: Option<SizingLoop>,
     /// Vibration at the mounting a reviewer would use (the rounded optimum
-    /// when phasing matters, else as drawn), `J b_n w_n` (m/s).
+    /// when phasing matters, else as drawn), `J b_n w_n` (m/s): the
+    /// weighted RMS of the states (with an order objective, that of the
+    /// optimum phasing's points).
     pub vibration_m_s: f64,
+    /// An order objective's `J` at that mounting, in the objective's unit
+    /// (`objective.unit`: N, um): what ranks the candidates in its place of
+    /// `vibration_m_s`. Omitted with the RMS objective.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objective_level: Option<f64>,
     /// Module per stage (mm), snapped to ISO 54: the normal module `m_n`
     /// of a helical stage.
     pub module_mm: [f64; 2],
@@ -148,6 +156,14 @@ pub struct Candidate {
     /// The phasing check.
     #[serde(skip)]
     pub check: CheckReport,
+}
+
+impl Candidate {
+    /// What ranks the candidate's vibration: the order objective's level
+    /// when the design chose one, else `vibration_m_s`.
+    pub fn ranking_level(&self) -> f64 {
+        self.objective_level.unwrap_or(self.vibration_m_s)
+    }
 }
 
 /// A tooth set dropped by sizing, with the reason.
@@ -565,7 +581,20 @@ impl<'a> Prepared<'a> {
             objective: check.objective.clone(),
             rating: check.rating.clone(),
             sizing_loop,
-            vibration_m_s: check.mounting_objective * sc.b_n_m * sc.w_n_rad_s,
+            vibration_m_s: match &check.objective.definition.measure {
+                Measure::Rms => check.mounting_objective,
+                Measure::Orders(_) => {
+                    let best = check.search.best_eval();
+                    let w = &check.objective.definition.weights;
+                    let n = best.points().count().max(1) as f64;
+                    best.points().map(|p| weighted(&p.rms, w)).sum::<f64>() / n
+                }
+            } * sc.b_n_m
+                * sc.w_n_rad_s,
+            objective_level: match &check.objective.definition.measure {
+                Measure::Rms => None,
+                Measure::Orders(_) => Some(check.mounting_objective),
+            },
             module_mm: [sizes[0].module_mm, sizes[1].module_mm],
             helix_angle_deg: match &design.form {
                 crate::input::DesignForm::Physical(p) => p.gears.helix_angle_deg,
@@ -666,7 +695,7 @@ impl<'a> Prepared<'a> {
                     let v = if fails(c) {
                         f64::INFINITY
                     } else {
-                        c.vibration_m_s
+                        c.ranking_level()
                     };
                     (v, c.mass_kg, c.hunting[0] && c.hunting[1])
                 })

@@ -46,7 +46,7 @@ pub fn pareto_layers(points: &[(f64, f64)]) -> Vec<usize> {
 /// Sort `candidates` into rank order under `rule`, and return each one's
 /// Pareto layer within its rating status (in the new order).
 pub(super) fn rank(candidates: &mut Vec<Candidate>, rule: RankBy) -> Vec<usize> {
-    let key = |c: &Candidate| (c.vibration_m_s, c.mass_kg);
+    let key = |c: &Candidate| (c.ranking_level(), c.mass_kg);
     // Layers within each status group.
     let mut layer = vec![0; candidates.len()];
     let statuses: Vec<Option<RatingStatus>> = candidates.iter().map(status).collect();
@@ -72,15 +72,15 @@ pub(super) fn rank(candidates: &mut Vec<Candidate>, rule: RankBy) -> Vec<usize> 
             RankBy::Pareto => la
                 .cmp(lb)
                 .then(a.mass_kg.total_cmp(&b.mass_kg))
-                .then(a.vibration_m_s.total_cmp(&b.vibration_m_s)),
+                .then(a.ranking_level().total_cmp(&b.ranking_level())),
             RankBy::Vibration => a
-                .vibration_m_s
-                .total_cmp(&b.vibration_m_s)
+                .ranking_level()
+                .total_cmp(&b.ranking_level())
                 .then(a.mass_kg.total_cmp(&b.mass_kg)),
             RankBy::Mass => a
                 .mass_kg
                 .total_cmp(&b.mass_kg)
-                .then(a.vibration_m_s.total_cmp(&b.vibration_m_s)),
+                .then(a.ranking_level().total_cmp(&b.ranking_level())),
         };
         order_status(status(a))
             .cmp(&order_status(status(b)))
