@@ -50,6 +50,16 @@ fn json_for_hash<T: serde::Serialize>(what: &str, value: &T) -> Result<Vec<u8>> 
 /// The objective's definition in words (docs/advice.md).
 pub fn objective_words(check: &CheckReport) -> String {
     let o = &check.objective.definition;
+    if let Some(what) = &check.objective.describe {
+        return format!(
+            "J(phi_2) = the {what} ({}; levels in {}, reductions in dB), over {} speeds uniform in \
+             input speed and both continuation sweeps; defined in [docs/advice.md](../docs/advice.md) \
+             section 1b",
+            check.objective.kind,
+            check.objective.unit.as_deref().unwrap_or("-"),
+            o.speeds.len()
+        );
+    }
     let terms: Vec<String> = STATES
         .iter()
         .zip(&o.weights)
@@ -767,17 +777,26 @@ pub fn candidate_section(
         let w = e.worse();
         w.iter().sum::<f64>() / w.len() as f64
     };
-    let mut series = vec![
-        Series::new(
-            "J (mean over speeds and branches)",
-            s.evals.iter().map(|e| (e.phi2, e.value)).collect(),
-            Style::Line,
-        ),
-        Series::new(
+    let order_j = check
+        .objective
+        .unit
+        .as_ref()
+        .map(|u| format!("J ({}, {u})", check.objective.kind));
+    let mut series = vec![Series::new(
+        order_j
+            .clone()
+            .unwrap_or_else(|| "J (mean over speeds and branches)".into()),
+        s.evals.iter().map(|e| (e.phi2, e.value)).collect(),
+        Style::Line,
+    )];
+    if order_j.is_none() {
+        series.push(Series::new(
             "mean over speeds of the worse branch",
             s.evals.iter().map(|e| (e.phi2, mean_worse(e))).collect(),
             Style::Dashed,
-        ),
+        ));
+    }
+    series.extend([
         Series::new(
             format!("optimum phi_2 = {}", f(o.best_x, 4)),
             vec![(o.best_x, o.best)],
@@ -788,7 +807,7 @@ pub fn candidate_section(
             vec![(o.worst_x, o.worst)],
             Style::Points,
         ),
-    ];
+    ]);
     let (lo, hi) = y_range(&series);
     series.extend(markers(
         &format!(
@@ -808,7 +827,7 @@ pub fn candidate_section(
             &Axes::new(
                 format!("{}: band objective against phi_2", design.name),
                 "phi_2 (cycles of the stage-2 mesh)",
-                "J (dimensionless)",
+                order_j.as_deref().unwrap_or("J (dimensionless)"),
             ),
             &series,
             SIZE,
@@ -867,6 +886,75 @@ pub fn candidate_section(
         ));
     }
     let n = check.objective.speeds;
+    // An order objective: the chosen orders' levels against speed at the
+    // best, worst and as-drawn phasing, the resonance conditions marked.
+    if let (crate::design::objective::Measure::Orders(m), true) =
+        (&check.objective.definition.measure, n > 1)
+    {
+        let physical = train.physical.is_some();
+        let level = |o: &crate::analysis::response::OrderAmplitude| -> f64 {
+            use crate::input::OrderQuantity;
+            match (m.quantity, physical) {
+                (OrderQuantity::Force, true) => o.force_db.unwrap_or(f64::NAN),
+                (OrderQuantity::Dte, true) => o.dte_db.unwrap_or(f64::NAN),
+                (OrderQuantity::Force, false) => o.force,
+                (OrderQuantity::Dte, false) => o.dte,
+            }
+        };
+        let y_label = if physical {
+            format!("{} (dB re 1 {})", m.quantity.words(), m.unit(true))
+        } else {
+            format!("{} ({})", m.quantity.words(), m.unit(false))
+        };
+        let mut charts = Vec::new();
+        for &stage in &m.stages {
+            let mut series = Vec::new();
+            for (i, (label, e)) in picks.iter().enumerate() {
+                for (dir, b) in &e.branches {
+                    for &h in &m.orders {
+                        series.push(Series::new(
+                            format!(
+                                "order {h}, {label} (phi_2 = {}), {}",
+                                f(e.phi2, 3),
+                                direction_word(*dir)
+                            ),
+                            b.iter()
+                                .filter_map(|p| {
+                                    let o = p
+                                        .orders
+                                        .iter()
+                                        .find(|o| o.stage == stage && o.order == h)?;
+                                    Some((to_x(p.omega1), level(o)))
+                                })
+                                .collect(),
+                            if i == 0 { Style::Line } else { Style::Dashed },
+                        ));
+                    }
+                }
+            }
+            let (lo, hi) = y_range(&series);
+            series.extend(markers("resonance conditions", &resonances, lo, hi));
+            charts.push((
+                Axes::new(
+                    format!("stage {stage} mesh orders against speed"),
+                    x_label,
+                    y_label.clone(),
+                ),
+                series,
+            ));
+        }
+        let name = format!("{prefix}orders_vs_speed.svg");
+        files.push(OutputFile {
+            text: panels(&charts, (900, 350 * charts.len().max(1) as u32))?,
+            name: name.clone(),
+        });
+        let _ = writeln!(
+            md,
+            "![mesh orders against speed]({name})\n\nThe levels of the objective's orders at the best \
+             mounting (solid), the worst and as drawn (phi_2 = 0, dashed), run-up and run-down, with the \
+             resonance conditions of the band marked.\n"
+        );
+    }
     // At one speed the objective against phi_2 above is the whole picture.
     if n > 1 {
         let name = format!("{prefix}rms_vs_speed.svg");
