@@ -208,3 +208,44 @@ fn order_keys_are_checked_with_their_field_and_range() {
         "{e}"
     );
 }
+
+#[test]
+fn the_review_of_an_order_objective_names_it_and_draws_the_orders() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.md");
+    let status = assert_cmd::Command::cargo_bin("gearopt")
+        .unwrap()
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "report",
+            "designs/spur-reducer.toml",
+            "--set",
+            "advisor.objective=\"order-energy\"",
+            "--set",
+            "advisor.speed_range_rpm=[6000, 12000]",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let md = std::fs::read_to_string(&out).unwrap();
+    for words in [
+        "orders 1 and 2 of stages 1 and 2, dynamic mesh force, energy mean over 6000-12000 rpm",
+        "dB below the worst mounting",
+        "(order-energy; levels in N, reductions in dB)",
+        "![mesh orders against speed](r_orders_vs_speed.svg)",
+    ] {
+        assert!(md.contains(words), "{words}");
+    }
+    let svg = std::fs::read_to_string(dir.path().join("r_orders_vs_speed.svg")).unwrap();
+    assert!(svg.contains("stage 1 mesh orders against speed") && svg.contains("dB re 1 N"));
+    assert!(svg.contains("resonance conditions"));
+    let phi = std::fs::read_to_string(dir.path().join("r_objective_vs_phi2.svg")).unwrap();
+    assert!(phi.contains("J (order-energy, N)"));
+}

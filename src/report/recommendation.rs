@@ -252,13 +252,22 @@ fn basis_section(md: &mut String, base: &Design, rec: &Recommendation, filters: 
              it is wrong). Objective: {}. Each candidate's speed grid and stiffness resolution are refined until the \
              objective converges, and every gain carries its numerical uncertainty. Ranking: the rating verdict first \
              (pass, then not converged, not rated because the teeth separate, fail), then {} (`[advisor] rank_by = \
-             \"{}\"`); vibration is J b_n w_n in m/s at the mounting a reviewer would use (the rounded optimum where \
-             phasing matters, else as drawn); ties by ratio error and teeth.\n",
+             \"{}\"`); {}; ties by ratio error and teeth.\n",
             base.advisor.threshold,
             base.advisor.grid_points,
             objective_words(&c.check),
             rule_rank_words(base.advisor.rank_by),
-            base.advisor.rank_by.name()
+            base.advisor.rank_by.name(),
+            match &c.check.objective.unit {
+                None => "vibration is J b_n w_n in m/s at the mounting a reviewer would use (the rounded \
+                         optimum where phasing matters, else as drawn)"
+                    .to_string(),
+                Some(unit) => format!(
+                    "vibration is the order objective's J ({unit}) at the mounting a reviewer would use (the \
+                     rounded optimum where phasing matters, else as drawn); the tables' vibration in mm/s is \
+                     the weighted RMS of the mesh velocities at the optimum, for comparison"
+                ),
+            }
         );
         let front: Vec<String> = rec
             .candidates
