@@ -126,20 +126,26 @@ fn gearopt(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
+/// [`gearopt`], which must succeed.
+fn ok(args: &[&str]) -> std::process::Output {
+    let out = gearopt(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 #[test]
 fn simulate_reports_orders_in_um_n_and_db() {
-    let out = gearopt(&[
+    let out = ok(&[
         "simulate",
         "designs/e-axle.toml",
         "--speed-rpm",
         "9000",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let orders = v["orders"].as_array().unwrap();
     assert_eq!(orders.len(), 6);
@@ -183,7 +189,7 @@ fn simulate_reports_orders_in_um_n_and_db() {
             .iter()
             .all(|o| (ratio(o, "dte_um", "dte") / um - 1.0).abs() < 1e-12)
     );
-    let out = gearopt(&[
+    let out = ok(&[
         "simulate",
         "designs/e-axle.toml",
         "--speed-rpm",
@@ -204,7 +210,7 @@ fn simulate_reports_orders_in_um_n_and_db() {
 #[test]
 fn csv_outputs_of_a_physical_design_carry_um_and_n() {
     // simulate --csv: the time history also in s, um and N.
-    let out = gearopt(&[
+    let out = ok(&[
         "simulate",
         "designs/e-axle.toml",
         "--speed-rpm",
@@ -214,35 +220,19 @@ fn csv_outputs_of_a_physical_design_carry_um_and_n() {
         "--measure-periods",
         "61",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let text = String::from_utf8(out.stdout).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    assert_eq!(
-        header,
-        [
-            "tau",
-            "q1",
-            "q2",
-            "q3",
-            "dq1",
-            "dq2",
-            "dq3",
-            "mesh_force1",
-            "mesh_force2",
-            "dte1",
-            "dte2",
-            "time_s",
-            "dte1_um",
-            "dte2_um",
-            "mesh_force1_n",
-            "mesh_force2_n"
-        ]
-    );
+    let mut want: Vec<&str> = gearopt::analysis::response::History::COLUMNS.to_vec();
+    want.extend([
+        "time_s",
+        "dte1_um",
+        "dte2_um",
+        "mesh_force1_n",
+        "mesh_force2_n",
+    ]);
+    assert_eq!(header, want);
+    assert_eq!(&header[9..11], ["dte1", "dte2"]);
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
         .collect();
@@ -266,7 +256,7 @@ fn csv_outputs_of_a_physical_design_carry_um_and_n() {
     // sweep.csv: the physical columns and the order levels, as many cells
     // as the header names; the dynamic factor at least about 1.
     let dir = tempfile::tempdir().unwrap();
-    let out = gearopt(&[
+    ok(&[
         "sweep",
         "designs/e-axle.toml",
         "--speed-rpm",
@@ -275,11 +265,6 @@ fn csv_outputs_of_a_physical_design_carry_um_and_n() {
         "--out",
         dir.path().to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let csv = std::fs::read_to_string(dir.path().join("sweep.csv")).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();

@@ -22,7 +22,9 @@ use crate::analysis::sweep::{Direction, Progress, Sweep, SweepPoint, sweep, swee
 use crate::design::memo;
 use crate::design::steady::{self, Source};
 use crate::error::{Error, Result};
-use crate::input::{Directions, ObjectiveSpec, OrderAggregate, OrderQuantity, SteadyState};
+use crate::input::{
+    Directions, ObjectiveSpec, OrderAggregate, OrderObjective, OrderQuantity, SteadyState,
+};
 use crate::model::GearTrain;
 use crate::settings::SimSettings;
 use serde::Serialize;
@@ -159,10 +161,7 @@ impl Measure {
             }
         };
         Ok(Measure::Orders(OrderMeasure {
-            aggregate: o.aggregate,
-            quantity: o.quantity,
-            orders: o.orders.clone(),
-            stages: o.stages.clone(),
+            spec: o.clone(),
             omega_range,
         }))
     }
@@ -171,7 +170,7 @@ impl Measure {
     pub fn max_order(&self) -> u32 {
         match self {
             Measure::Rms => 0,
-            Measure::Orders(m) => m.orders.iter().copied().max().unwrap_or(0),
+            Measure::Orders(m) => m.spec.max_order(),
         }
     }
 
@@ -201,7 +200,7 @@ impl Measure {
         }
         match self {
             Measure::Rms => sum / n as f64,
-            Measure::Orders(m) => match m.aggregate {
+            Measure::Orders(m) => match m.spec.aggregate {
                 OrderAggregate::Peak => max,
                 OrderAggregate::Energy => (sum_sq / n as f64).sqrt(),
             },
@@ -209,17 +208,13 @@ impl Measure {
     }
 }
 
-/// The settings of an order objective, resolved for one train.
+/// An order objective resolved for one train: the design's settings and
+/// the speeds that count as Omega1.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct OrderMeasure {
-    /// Peak or energy mean over the band.
-    pub aggregate: OrderAggregate,
-    /// The signal whose orders count.
-    pub quantity: OrderQuantity,
-    /// The mesh orders that count.
-    pub orders: Vec<u32>,
-    /// The stages whose orders count.
-    pub stages: Vec<u8>,
+    /// The design's `[advisor]` order objective.
+    #[serde(flatten)]
+    pub spec: OrderObjective,
     /// The speeds that count, Omega1 `[lo, hi]` (all when `None`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub omega_range: Option<[f64; 2]>,
@@ -233,12 +228,12 @@ impl OrderMeasure {
     pub fn level(&self, orders: &[OrderAmplitude]) -> f64 {
         let chosen = orders
             .iter()
-            .filter(|o| self.stages.contains(&o.stage) && self.orders.contains(&o.order))
-            .map(|o| match self.quantity {
+            .filter(|o| self.spec.stages.contains(&o.stage) && self.spec.orders.contains(&o.order))
+            .map(|o| match self.spec.quantity {
                 OrderQuantity::Dte => o.dte_um.unwrap_or(o.dte),
                 OrderQuantity::Force => o.force_n.unwrap_or(o.force),
             });
-        match self.aggregate {
+        match self.spec.aggregate {
             OrderAggregate::Peak => chosen.fold(0.0, f64::max),
             OrderAggregate::Energy => chosen.map(|a| a * a).sum::<f64>().sqrt(),
         }
@@ -252,14 +247,14 @@ impl OrderMeasure {
             1 => v[0].clone(),
             n => format!("{} and {}", v[..n - 1].join(", "), v[n - 1]),
         };
-        let orders = list(self.orders.iter().map(u32::to_string).collect());
-        let stages = list(self.stages.iter().map(u8::to_string).collect());
+        let orders = list(self.spec.orders.iter().map(u32::to_string).collect());
+        let stages = list(self.spec.stages.iter().map(u8::to_string).collect());
         format!(
             "order{} {orders} of stage{} {stages}, {}, {} over {band}",
-            if self.orders.len() > 1 { "s" } else { "" },
-            if self.stages.len() > 1 { "s" } else { "" },
-            self.quantity.words(),
-            match self.aggregate {
+            if self.spec.orders.len() > 1 { "s" } else { "" },
+            if self.spec.stages.len() > 1 { "s" } else { "" },
+            self.spec.quantity.words(),
+            match self.spec.aggregate {
                 OrderAggregate::Peak => "peak",
                 OrderAggregate::Energy => "energy mean",
             }
@@ -268,7 +263,7 @@ impl OrderMeasure {
 
     /// The unit of [`OrderMeasure::level`] and its dB reference.
     pub fn unit(&self, physical: bool) -> &'static str {
-        match (self.quantity, physical) {
+        match (self.spec.quantity, physical) {
             (OrderQuantity::Dte, true) => "um",
             (OrderQuantity::Force, true) => "N",
             (OrderQuantity::Dte, false) => "b_n",

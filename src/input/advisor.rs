@@ -191,9 +191,9 @@ pub struct OrderObjective {
 }
 
 impl OrderObjective {
-    /// The highest order it needs measured.
+    /// The highest order it needs measured (`orders` is never empty).
     pub fn max_order(&self) -> u32 {
-        self.orders.iter().copied().max().unwrap_or(1)
+        self.orders.iter().copied().max().unwrap_or(0)
     }
 }
 

@@ -894,7 +894,7 @@ pub fn candidate_section(
         let physical = train.physical.is_some();
         let level = |o: &crate::analysis::response::OrderAmplitude| -> f64 {
             use crate::input::OrderQuantity;
-            match (m.quantity, physical) {
+            match (m.spec.quantity, physical) {
                 (OrderQuantity::Force, true) => o.force_db.unwrap_or(f64::NAN),
                 (OrderQuantity::Dte, true) => o.dte_db.unwrap_or(f64::NAN),
                 (OrderQuantity::Force, false) => o.force,
@@ -902,16 +902,16 @@ pub fn candidate_section(
             }
         };
         let y_label = if physical {
-            format!("{} (dB re 1 {})", m.quantity.words(), m.unit(true))
+            format!("{} (dB re 1 {})", m.spec.quantity.words(), m.unit(true))
         } else {
-            format!("{} ({})", m.quantity.words(), m.unit(false))
+            format!("{} ({})", m.spec.quantity.words(), m.unit(false))
         };
         let mut charts = Vec::new();
-        for &stage in &m.stages {
+        for &stage in &m.spec.stages {
             let mut series = Vec::new();
             for (i, (label, e)) in picks.iter().enumerate() {
                 for (dir, b) in &e.branches {
-                    for &h in &m.orders {
+                    for &h in &m.spec.orders {
                         series.push(Series::new(
                             format!(
                                 "order {h}, {label} (phi_2 = {}), {}",
