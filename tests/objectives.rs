@@ -3,7 +3,7 @@
 //! their own objective, checked on a fine phasing grid; the order keys are
 //! validated; the RMS objective's advice is unchanged by their existence.
 
-use gearopt::design::check::{CheckReport, check_design, start_objective};
+use gearopt::design::check::{CheckReport, check_design, search_settings, start_objective};
 use gearopt::input::{Design, DesignOverride, parse_design_with};
 use gearopt::model::build::{settings_from, train_from_design};
 use std::path::Path;
@@ -18,9 +18,10 @@ fn spur(sets: &[&str]) -> gearopt::Result<Design> {
     parse_design_with(&text, &path, &sets)
 }
 
-/// The check of `design`, and its own objective (the converged grid) at
-/// `n` phasings evenly over one phasing range.
-fn checked_and_fine(design: &Design, n: usize) -> (CheckReport, Vec<(f64, f64)>) {
+/// The check of `design`, its own objective (the converged grid) at `n`
+/// phasings evenly over one phasing range, and its search's phasing
+/// tolerance (a fraction of the range).
+fn checked_and_fine(design: &Design, n: usize) -> (CheckReport, Vec<(f64, f64)>, f64) {
     let train = train_from_design(design).unwrap();
     let settings = settings_from(&design.numerics);
     let r = check_design(design, &train, &settings, &|_| {}).unwrap();
@@ -30,19 +31,18 @@ fn checked_and_fine(design: &Design, n: usize) -> (CheckReport, Vec<(f64, f64)>)
     let evals = objective
         .eval_many(&train, &phis, &design.initial_state, &|_| {})
         .unwrap();
-    (
-        r,
-        phis.iter()
-            .zip(&evals)
-            .map(|(&p, e)| (p, e.value))
-            .collect(),
-    )
+    let fine = phis
+        .iter()
+        .zip(&evals)
+        .map(|(&p, e)| (p, e.value))
+        .collect();
+    (r, fine, search_settings(design, &train).xtol)
 }
 
 /// J at the reported optimum is no worse than the best of the fine grid,
 /// within the reported uncertainty plus what the search's phasing
 /// tolerance can cost on the grid's steepest slope.
-fn assert_optimum_of_its_own(r: &CheckReport, fine: &[(f64, f64)], what: &str) {
+fn assert_optimum_of_its_own(r: &CheckReport, fine: &[(f64, f64)], xtol: f64, what: &str) {
     let best_fine = fine.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
     let j_best = r.search.optimum.best;
     let step = fine[1].0 - fine[0].0;
@@ -50,8 +50,8 @@ fn assert_optimum_of_its_own(r: &CheckReport, fine: &[(f64, f64)], what: &str) {
         .windows(2)
         .map(|w| (w[1].1 - w[0].1).abs() / step)
         .fold(0.0, f64::max);
-    // Brent's tolerance: 1e-3 of the phasing range.
-    let slack = slope * 1e-3 * r.phasing_range;
+    // Brent's tolerance, a fraction of the phasing range.
+    let slack = slope * xtol * r.phasing_range;
     let allowed = best_fine * (1.0 + r.objective.uncertainty_pct / 100.0) + slack;
     assert!(
         j_best <= allowed,
@@ -71,8 +71,8 @@ fn assert_optimum_of_its_own(r: &CheckReport, fine: &[(f64, f64)], what: &str) {
 fn rms_and_order_peak_each_find_their_own_optimum() {
     let rms = spur(&[]).unwrap();
     let peak = spur(&["advisor.objective=\"order-peak\"", "advisor.orders=[1]"]).unwrap();
-    let (r_rms, fine_rms) = checked_and_fine(&rms, 32);
-    let (r_peak, fine_peak) = checked_and_fine(&peak, 32);
+    let (r_rms, fine_rms, xtol_rms) = checked_and_fine(&rms, 32);
+    let (r_peak, fine_peak, xtol_peak) = checked_and_fine(&peak, 32);
     assert_eq!(r_rms.objective.kind, "rms");
     assert_eq!(r_peak.objective.kind, "order-peak");
     assert!(r_rms.reduction_vs_worst_db.is_none());
@@ -87,8 +87,8 @@ fn rms_and_order_peak_each_find_their_own_optimum() {
         "{}",
         r_peak.decision
     );
-    assert_optimum_of_its_own(&r_rms, &fine_rms, "rms");
-    assert_optimum_of_its_own(&r_peak, &fine_peak, "order-peak");
+    assert_optimum_of_its_own(&r_rms, &fine_rms, xtol_rms, "rms");
+    assert_optimum_of_its_own(&r_peak, &fine_peak, xtol_peak, "order-peak");
     // The two objectives are different functions of phi_2 (their optima may
     // or may not coincide; the closing note reports what they are).
     let rel: Vec<f64> = fine_rms
@@ -248,4 +248,20 @@ fn the_review_of_an_order_objective_names_it_and_draws_the_orders() {
     assert!(svg.contains("resonance conditions"));
     let phi = std::fs::read_to_string(dir.path().join("r_objective_vs_phi2.svg")).unwrap();
     assert!(phi.contains("J (order-energy, N)"));
+}
+
+#[test]
+fn an_order_measure_without_its_orders_measured_is_refused() {
+    // A hand-built objective whose windows do not measure the orders its
+    // measure reads: an error naming `orders`, not a J of zeros.
+    let d = spur(&["advisor.objective=\"order-peak\"", "advisor.orders=[2]"]).unwrap();
+    let t = train_from_design(&d).unwrap();
+    let mut o = start_objective(&d, &t, &settings_from(&d.numerics)).unwrap();
+    assert_eq!(o.settings.orders, 2);
+    o.settings.orders = 1;
+    let e = o
+        .eval(&t, 0.1, &d.initial_state, &|_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("orders") && e.contains("at least 2"), "{e}");
 }

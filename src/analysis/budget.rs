@@ -325,9 +325,17 @@ impl SimWork {
             steps_max: transient_max
                 .saturating_add(measure_max)
                 .saturating_mul(n_p),
-            table_bytes: table_bytes(train, plan),
+            // The window's order sums beside the table.
+            table_bytes: table_bytes(train, plan).saturating_add(order_bytes(plan, settings)),
         }
     }
+}
+
+/// Bytes of the window's per-row order sums of `plan` when `settings`
+/// measures mesh orders (four numbers per full step of a system period).
+pub fn order_bytes(plan: &Plan, settings: &SimSettings) -> u64 {
+    crate::analysis::response::order_rows(plan, settings) as u64
+        * (crate::analysis::response::orders::ROW_QUANTITIES * std::mem::size_of::<f64>()) as u64
 }
 
 /// Peak bytes of building the excitation table of `plan`: the table

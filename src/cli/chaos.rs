@@ -394,8 +394,9 @@ pub fn run_bifurcation(a: BifurcationArgs, quiet: bool) -> Result<()> {
     Ok(())
 }
 
-/// Approximate bytes of one history CSV row (nine numbers at full precision).
-const CSV_ROW_BYTES: u64 = 180;
+/// Approximate bytes of one history CSV row (eleven numbers at full
+/// precision).
+const CSV_ROW_BYTES: u64 = 220;
 
 /// Most orbit points drawn per phase portrait: longer windows are drawn
 /// from every k-th step (the CSV keeps every step).

@@ -236,12 +236,13 @@ fn extra_cells(train: &GearTrain, p: &SweepPoint, orders: u32) -> Vec<String> {
     let mut c: Vec<String> = Vec::new();
     let physical = train.physical.as_ref();
     if let Some(ph) = physical {
-        // The static force at this speed's torque (a torque curve's).
-        let fs = train
-            .at_omega1(p.omega1)
-            .ok()
-            .and_then(|t| t.physical.as_ref().map(|q| q.static_mesh_forces_n()))
-            .unwrap_or_else(|| ph.static_mesh_forces_n());
+        // The static forces at this speed's torque (a torque curve's point
+        // carries it; they are proportional to the torque).
+        let design = ph.static_mesh_forces_n();
+        let fs = match p.input_torque_nm {
+            Some(t) => design.map(|f| f * t / ph.inputs.input_torque_nm),
+            None => design,
+        };
         for s in 0..2 {
             c.push((p.dte_std_dev[s] * ph.b_n_m * 1e6).to_string());
         }

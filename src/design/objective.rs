@@ -193,7 +193,7 @@ impl Measure {
             n += 1;
             sum += v;
             sum_sq += v * v;
-            max = max.max(v);
+            max = max_keeping_nan(max, v);
         }
         if n == 0 {
             return 0.0;
@@ -205,6 +205,16 @@ impl Measure {
                 OrderAggregate::Energy => (sum_sq / n as f64).sqrt(),
             },
         }
+    }
+}
+
+/// The larger of `a` and `b`, NaN when either is (`f64::max` would drop a
+/// NaN and report the other).
+fn max_keeping_nan(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
     }
 }
 
@@ -234,7 +244,7 @@ impl OrderMeasure {
                 OrderQuantity::Force => o.force_n.unwrap_or(o.force),
             });
         match self.spec.aggregate {
-            OrderAggregate::Peak => chosen.fold(0.0, f64::max),
+            OrderAggregate::Peak => chosen.fold(0.0, max_keeping_nan),
             OrderAggregate::Energy => chosen.map(|a| a * a).sum::<f64>().sqrt(),
         }
     }
@@ -589,6 +599,18 @@ impl BandObjective {
         y0: &[f64; 6],
         progress: Progress,
     ) -> Result<Vec<BandEval>> {
+        // An order measure reads orders the windows must measure (what
+        // `with_measure` sets; a hand-built objective may not).
+        if self.settings.orders < self.measure.max_order() {
+            return Err(Error::invalid(
+                "orders",
+                self.settings.orders,
+                format!(
+                    "at least {} for the objective's orders (BandObjective::with_measure sets it)",
+                    self.measure.max_order()
+                ),
+            ));
+        }
         let (pts, sources) = if self.steady_state == SteadyState::Shooting {
             steady::sweep_orbits(
                 train,

@@ -59,9 +59,15 @@ pub struct OrderAmplitude {
 /// minus infinity.
 pub const DB_FLOOR: f64 = -240.0;
 
-/// `20 log10(amplitude / reference)` in dB, at least [`DB_FLOOR`].
+/// `20 log10(amplitude / reference)` in dB, at least [`DB_FLOOR`]; a NaN
+/// stays NaN (`f64::max` would turn it into the floor).
 pub fn db(amplitude: f64, reference: f64) -> f64 {
-    (20.0 * (amplitude / reference).log10()).max(DB_FLOOR)
+    let level = 20.0 * (amplitude / reference).log10();
+    if level.is_nan() {
+        level
+    } else {
+        level.max(DB_FLOOR)
+    }
 }
 
 /// Fill in the physical fields of `orders` (from the train's physical
@@ -219,5 +225,12 @@ mod tests {
         assert!((a[1].dte - 0.05).abs() < 1e-12, "{a:?}");
         // Stage 2 reads the other columns (zero) and other bins.
         assert!(a[2].dte < 1e-12 && a[3].force < 1e-12, "{a:?}");
+    }
+
+    #[test]
+    fn levels_are_floored_but_a_nan_stays_nan() {
+        assert_eq!(db(10.0, 1.0), 20.0);
+        assert_eq!(db(0.0, 1.0), DB_FLOOR);
+        assert!(db(f64::NAN, 1.0).is_nan());
     }
 }
