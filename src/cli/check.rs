@@ -348,6 +348,33 @@ pub fn print_check(r: &CheckReport) -> Result<()> {
         },
         num(r.spread_threshold_pct)
     )?;
+    if r.load_cases.len() > 1 {
+        outln!(
+            "  load cases ({}; the figures above are the weighted combination):",
+            r.load_cases.len()
+        )?;
+        for c in &r.load_cases {
+            let db = |x: Option<f64>| x.map_or(String::new(), |d| format!(" ({} dB)", f2(d)));
+            outln!(
+                "    {}: {} over {}-{} rpm, share {} %, {} flank (static mesh forces {} / {} N): own                  best phi2 = {}, {} % +/- {} %{} against its worst; phasing {}; at the recommended                  mounting {} % against as drawn{}",
+                c.name,
+                c.torque,
+                f0(c.band_rpm[0]),
+                f0(c.band_rpm[1]),
+                f0(100.0 * c.share),
+                c.loaded_flank,
+                f0(c.static_mesh_force_n[0]),
+                f0(c.static_mesh_force_n[1]),
+                f4(c.optimal_phi2),
+                f2(c.reduction_vs_worst_pct),
+                f2(c.uncertainty_pp),
+                db(c.reduction_vs_worst_db),
+                if c.matters { "matters" } else { "does not matter" },
+                f2(-c.mounting_vs_drawn_pct),
+                db(c.mounting_vs_drawn_db.map(|d| -d)),
+            )?;
+        }
+    }
     outln!(
         "  gcd rule: Phi_2 = gcd({z2}, {z3}) / {z2} = {} {} {}: phasing {} by the rule{}",
         num(r.phasing_range),

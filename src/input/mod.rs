@@ -43,6 +43,7 @@ mod dimensionless;
 mod gears;
 mod initial;
 mod limits;
+mod load_case;
 mod material;
 mod mesh;
 mod modifications;
@@ -61,6 +62,9 @@ pub use advisor::AdvisorSpec;
 pub use dimensionless::{DimensionlessSpec, Zetas};
 pub use gears::GearsSpec;
 pub use limits::LimitsSpec;
+pub use load_case::{
+    CaseTorque, LOAD_CASE_PCT_RANGE, LOAD_CASE_WEIGHT_MAX, LoadCase, MAX_LOAD_CASES,
+};
 pub use material::MaterialSpec;
 pub use mesh::MeshSpec;
 pub use modifications::modification_field;
@@ -84,6 +88,7 @@ use dimensionless::{RawDimensionless, check_dimensionless};
 use gears::{RawGears, check_gears};
 use initial::{RawInitial, check_initial};
 use limits::{RawLimits, check_limits};
+use load_case::{RawLoadCase, check_load_cases};
 use material::{RawMaterial, check_material};
 use mesh::{RawMesh, check_mesh};
 use modifications::{RawModifications, check_modifications};
@@ -154,6 +159,12 @@ pub struct Design {
     pub rating: Option<RatingSpec>,
     /// Phasing screen and search settings (`[advisor]`).
     pub advisor: AdvisorSpec,
+    /// The operating conditions the design is judged over (`[[load_case]]`,
+    /// docs/model.md section 24), physical designs; empty: the one
+    /// full-load drive case ([`LoadCase::full_load`]). Omitted from JSON
+    /// when empty.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub load_cases: Vec<LoadCase>,
 }
 
 /// The two ways a design can be given.
@@ -264,6 +275,7 @@ pub(super) struct RawDesign {
     advisor: Option<RawAdvisor>,
     rating: Option<RawRating>,
     modifications: Option<RawModifications>,
+    load_case: Option<Vec<RawLoadCase>>,
 }
 
 /// Convert the raw file contents into a checked [`Design`].
@@ -368,6 +380,7 @@ pub(super) fn check(raw: RawDesign, origin: &Path) -> Result<Design> {
     let limits = check_limits(raw.limits)?;
     let advisor = check_advisor(raw.advisor)?;
     let rating = check_rating(raw.rating, physical)?;
+    let load_cases = check_load_cases(raw.load_case, operating.speed_rpm)?;
 
     Ok(Design {
         name: raw.name,
@@ -382,5 +395,65 @@ pub(super) fn check(raw: RawDesign, origin: &Path) -> Result<Design> {
         limits,
         advisor,
         rating,
+        load_cases,
     })
+}
+
+impl Design {
+    /// The load cases the design is judged over: its `[[load_case]]`
+    /// tables, or the one full-load drive case.
+    pub fn cases(&self) -> Vec<LoadCase> {
+        if self.load_cases.is_empty() {
+            vec![LoadCase::full_load()]
+        } else {
+            self.load_cases.clone()
+        }
+    }
+
+    /// The design as it runs in load case `case` (docs/model.md section
+    /// 24): the case's band and torque magnitudes, no load cases of its
+    /// own, and for a coast case every gear's drive and coast flank
+    /// modifications exchanged, so that the loaded (coast) flank is the
+    /// model's drive flank: the coast flank is the mirror image of the
+    /// drive flank (the same pairs at the same roll positions), and the
+    /// equations of motion with every displacement, load and force negated
+    /// are those of the mirrored flanks under the positive torque.
+    ///
+    /// # Errors
+    /// A dimensionless design (its load is `f1`, `f2`), and a coast case on
+    /// a design without the slice contact law (a synthetic
+    /// `[mesh] static_te_um` has no coast flank of its own).
+    pub fn for_load_case(&self, case: &LoadCase) -> Result<Design> {
+        let mut d = self.clone();
+        d.load_cases = Vec::new();
+        let DesignForm::Physical(p) = &mut d.form else {
+            return Err(Error::invalid(
+                "load_case",
+                &case.name,
+                "a physical design (a dimensionless design's load is dimensionless.f1/f2)",
+            ));
+        };
+        if *case == LoadCase::full_load() {
+            return Ok(d);
+        }
+        if case.coast && p.mesh.static_te_um.is_some() {
+            return Err(Error::invalid(
+                format!("load_case {:?}", case.name),
+                case.torque_words(),
+                "a drive case, or a design on the slice contact law: a coast case loads the \
+                 other flank, which a synthetic mesh.static_te_um does not describe",
+            ));
+        }
+        let (torque_nm, operating) = case.operating(&self.operating);
+        p.torque_nm = torque_nm;
+        if case.coast {
+            for g in p.modifications.iter_mut() {
+                let drive = g.drive;
+                g.drive = *g.coast_or_drive();
+                g.coast = Some(drive);
+            }
+        }
+        d.operating = operating;
+        Ok(d)
+    }
 }

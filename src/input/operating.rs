@@ -351,7 +351,7 @@ fn check_load(
         ));
     }
     if let Some(points) = &op.torque_curve_nm {
-        let curve = check_points(points, band)?;
+        let curve = check_points("operating.torque_curve_nm", points, band)?;
         return Ok((InputTorque::Curve(curve), None));
     }
     if motor {
@@ -410,14 +410,14 @@ fn check_load(
     ))
 }
 
-/// The points of `torque_curve_nm`: 2 to [`TORQUE_CURVE_MAX_POINTS`]
-/// pairs `[rpm, N m]`, rpm >= 0 strictly ascending, torque in (0, 1e9],
-/// the band `band` (rpm) inside the first and the last rpm.
-fn check_points(points: &[Vec<f64>], band: [f64; 2]) -> Result<TorqueCurve> {
-    const FIELD: &str = "operating.torque_curve_nm";
+/// The points of a torque curve named `field` (`operating.torque_curve_nm`,
+/// a load case's): 2 to [`TORQUE_CURVE_MAX_POINTS`] pairs `[rpm, N m]`,
+/// rpm >= 0 strictly ascending, torque in (0, 1e9], the band `band` (rpm)
+/// inside the first and the last rpm.
+pub(super) fn check_points(field: &str, points: &[Vec<f64>], band: [f64; 2]) -> Result<TorqueCurve> {
     if !(2..=TORQUE_CURVE_MAX_POINTS).contains(&points.len()) {
         return Err(Error::invalid(
-            FIELD,
+            field,
             format!("{} points", points.len()),
             format!(
                 "2 to {TORQUE_CURVE_MAX_POINTS} points [rpm, N m] (a constant torque is \
@@ -429,14 +429,14 @@ fn check_points(points: &[Vec<f64>], band: [f64; 2]) -> Result<TorqueCurve> {
     for (i, p) in points.iter().enumerate() {
         let [rpm, t]: [f64; 2] = p.as_slice().try_into().map_err(|_| {
             Error::invalid(
-                format!("{FIELD}[{i}]"),
+                format!("{field}[{i}]"),
                 fmt_list(p),
                 "a pair [input speed rpm, input torque N m]",
             )
         })?;
-        let rpm = check_non_negative(&format!("{FIELD}[{i}][0]"), rpm)?;
+        let rpm = check_non_negative(&format!("{field}[{i}][0]"), rpm)?;
         let t = check_interval(
-            &format!("{FIELD}[{i}][1]"),
+            &format!("{field}[{i}][1]"),
             t,
             (0.0, false),
             (INPUT_TORQUE_NM_MAX, true),
@@ -445,7 +445,7 @@ fn check_points(points: &[Vec<f64>], band: [f64; 2]) -> Result<TorqueCurve> {
             && rpm <= prev[0]
         {
             return Err(Error::invalid(
-                format!("{FIELD}[{i}][0]"),
+                format!("{field}[{i}][0]"),
                 rpm,
                 format!(
                     "an input speed above the previous point's {} rpm (the points ascend in rpm)",
@@ -458,10 +458,10 @@ fn check_points(points: &[Vec<f64>], band: [f64; 2]) -> Result<TorqueCurve> {
     let (first, last) = (out[0][0], out[out.len() - 1][0]);
     if band[0] < first || band[1] > last {
         return Err(Error::invalid(
-            FIELD,
+            field,
             format!("points from {first} to {last} rpm"),
             format!(
-                "points that cover the band operating.input_speed_rpm = [{}, {}] rpm (the \
+                "points that cover the band [{}, {}] rpm (the \
                  curve is not extrapolated)",
                 band[0], band[1]
             ),

@@ -928,6 +928,54 @@ const KEYS: &[Key] = &[
          points in it count (the sweeps still run the whole band); default the whole band.",
         "[2000.0, 16000.0]",
     ),
+    key(
+        "load_case",
+        "name",
+        Physical,
+        "The case's name in reports, unique, at most 64 characters.",
+        "\"coast\"",
+    ),
+    key(
+        "load_case",
+        "torque_nm",
+        Physical,
+        "Input torque T1 over the case's band, N m, in [-1e9, 0) or (0, 1e9]; negative = coast \
+         (regenerative braking: the other flank, with its own modifications). One of \
+         torque_nm, torque_pct, torque_curve_nm.",
+        "-120.0",
+    ),
+    key(
+        "load_case",
+        "torque_pct",
+        Physical,
+        "Input torque as a percentage of the full-load torque at each speed (the [operating] \
+         torque or curve), % in [-200, 0) or (0, 200]; negative = coast.",
+        "-30.0",
+    ),
+    key(
+        "load_case",
+        "torque_curve_nm",
+        Physical,
+        "The case's own curve: points [input rpm, N m] ascending in rpm covering the case's \
+         band, 2 to 1000, every torque of one sign (negative = coast).",
+        "[[2000.0, -60.0], [16000.0, -30.0]]",
+    ),
+    key(
+        "load_case",
+        "speed_range_rpm",
+        Physical,
+        "Input speeds [lo, hi] (rpm) the case runs at, inside operating.input_speed_rpm; \
+         default the whole band.",
+        "[4000.0, 16000.0]",
+    ),
+    key(
+        "load_case",
+        "weight",
+        Physical,
+        "Share of the combined objective (operating time or concern), in (0, 1e6]; the \
+         weights are divided by their sum; default 1.",
+        "1.0",
+    ),
 ];
 
 /// The sections in the order a template writes them, with a one-line title.
@@ -965,7 +1013,15 @@ const SECTIONS: &[(&str, &str)] = &[
         "advisor",
         "Phasing screen and search settings (docs/advice.md).",
     ),
+    (
+        "load_case",
+        "A load case (repeat the table for each; docs/model.md section 24): the design is \
+         judged over them, weighted; without any, one full-load drive case.",
+    ),
 ];
+
+/// Sections that are arrays of tables (`[[name]]`).
+const ARRAY_SECTIONS: &[&str] = &["load_case"];
 
 /// The values a kind writes, `(section, key, TOML value)`; every other key
 /// is written commented out with its example.
@@ -1204,7 +1260,13 @@ pub fn design_template(kind: TemplateKind) -> String {
         let any_set = keys.iter().any(|k| value_of(section, k.key).is_some());
         if !section.is_empty() {
             let hash = if any_set { "" } else { "# " };
-            let _ = writeln!(out, "\n# {title}\n{hash}[{section}]");
+            // An array of tables is written with its double brackets.
+            let header = if ARRAY_SECTIONS.contains(section) {
+                format!("[[{section}]]")
+            } else {
+                format!("[{section}]")
+            };
+            let _ = writeln!(out, "\n# {title}\n{hash}{header}");
         } else {
             out.push('\n');
         }

@@ -736,6 +736,13 @@ fn accepted_keys(section: &str) -> Vec<String> {
     inner.insert("zzz_unknown".into(), toml::Value::Integer(1));
     let table = if section.is_empty() {
         inner
+    } else if section == "load_case" {
+        let mut t = toml::Table::new();
+        t.insert(
+            section.into(),
+            toml::Value::Array(vec![toml::Value::Table(inner)]),
+        );
+        t
     } else {
         let mut t = toml::Table::new();
         t.insert(section.into(), toml::Value::Table(inner));

@@ -18,12 +18,14 @@
 //! band (`loads`), the mounting angle of a phasing ([`mounting`]) and the
 //! decision sentence (`decision`).
 
+mod cases;
 mod decision;
 mod loads;
 pub mod mounting;
 pub mod verdict;
 pub mod work;
 
+pub use cases::LoadCaseResult;
 use decision::*;
 pub use loads::band_loads;
 use loads::*;
@@ -40,7 +42,8 @@ use crate::design::objective::{
 };
 use crate::design::resonance::{Crossing, crossings};
 use crate::design::search::{
-    PeriodicOptimum, PhaseSearch, SearchSettings, achievable_phasings, periodic_grid, search_phase,
+    PeriodicOptimum, PhaseSearch, SearchSettings, achievable_phasings, optimise_periodic_batched,
+    periodic_grid, search_phase,
 };
 use crate::error::{Error, Result};
 use crate::input::{Design, Harmonics, StiffnessSpec};
@@ -335,6 +338,12 @@ pub struct CheckReport {
     /// before it existed.
     #[serde(default)]
     pub tooth_contact: Option<crate::design::te::ToothContact>,
+    /// Every load case's result (docs/model.md section 24), one entry for a
+    /// design without `[[load_case]]` tables (its full-load drive case);
+    /// with several cases the figures above are those of the combined
+    /// objective. Absent in records written before it existed.
+    #[serde(default)]
+    pub load_cases: Vec<LoadCaseResult>,
 }
 
 /// The operating band of a design in Omega1 (and rpm for physical designs).
@@ -476,6 +485,9 @@ pub fn check_design_with(
     progress: Progress,
 ) -> Result<CheckReport> {
     s.check()?;
+    if !design.load_cases.is_empty() {
+        return cases::check_cases(design, train, settings, s, progress);
+    }
     let rule = train.phasing();
     let range = rule.phasing_range;
     let adv = &design.advisor;
@@ -599,7 +611,7 @@ pub fn check_design_with(
     };
     let rating = crate::design::rate::rate_design(design, &loads)?;
     let verdict = rating_verdict(design, rating.as_ref(), &loads)?;
-    Ok(CheckReport {
+    let mut report = CheckReport {
         design: design.name.clone(),
         teeth: design.teeth,
         phasing_range: range,
@@ -640,7 +652,10 @@ pub fn check_design_with(
         natural_frequencies: natural_frequencies_of(train),
         resonances: crossings(train, band),
         tooth_contact: crate::design::te::tooth_contact(design)?,
-    })
+        load_cases: Vec::new(),
+    };
+    report.load_cases = vec![cases::single_case(design, train, &report)];
+    Ok(report)
 }
 
 /// The objective evaluations behind the uncertainty and the tolerance

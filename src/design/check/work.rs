@@ -30,9 +30,35 @@ pub const ESTIMATE_BRENT_EVALS: usize = 4;
 /// one per reachable spline phasing. Each evaluation is one simulation per
 /// speed and sweep direction. Exact but for the Brent count when the levels
 /// match; 0 when the design has no band.
+///
+/// With load cases: each case's check on its band and torque (the case's
+/// train is estimated by the design's, whose natural frequencies it
+/// shares), plus per case the combined search's Brent runs and resolution
+/// checks and one evaluation per other case's optimum (docs/advice.md
+/// section 1c).
 pub fn work_estimate(design: &Design, train: &GearTrain, settings: &SimSettings) -> u64 {
+    if design.load_cases.is_empty() {
+        return case_work(design, train, settings).0;
+    }
+    let n = design.load_cases.len() as u64;
+    design
+        .load_cases
+        .iter()
+        .filter_map(|c| design.for_load_case(c).ok())
+        .map(|d| {
+            let (all, last, per_eval) = case_work(&d, train, settings);
+            all.saturating_add(last)
+                .saturating_add((n - 1).saturating_mul(per_eval))
+        })
+        .fold(0u64, u64::saturating_add)
+}
+
+/// [`work_estimate`] of one case: every simulation, those of its last
+/// level's Brent runs and resolution checks, and those of one evaluation
+/// on its final grid.
+fn case_work(design: &Design, train: &GearTrain, settings: &SimSettings) -> (u64, u64, u64) {
     let Ok(o) = start_objective(design, train, settings) else {
-        return 0;
+        return (0, 0, 0);
     };
     let s = search_settings(design, train);
     let branches = (o.simulations() / o.speeds.len().max(1)) as u64;
@@ -67,10 +93,16 @@ pub fn work_estimate(design: &Design, train: &GearTrain, settings: &SimSettings)
         n,
     ));
     evals_at.push((2, finer(n)));
-    evals_at
-        .iter()
-        .map(|&(evals, speeds)| evals * speeds * branches)
-        .sum()
+    let sims = |e: &[(u64, u64)]| -> u64 {
+        e.iter()
+            .map(|&(evals, speeds)| evals * speeds * branches)
+            .sum()
+    };
+    (
+        sims(&evals_at),
+        sims(&evals_at[evals_at.len() - 2..]),
+        n * branches,
+    )
 }
 
 /// Estimated work of [`check_design`] before it runs: [`work_estimate`]

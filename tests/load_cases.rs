@@ -1,0 +1,264 @@
+//! Load cases (issue 29 item 2, docs/model.md section 24): a coast case
+//! runs the mirrored flanks under the positive torque, which is the coast
+//! flank under the negative torque (checked against the law at a negative
+//! torque and against the dynamics run with negated loads); each case has
+//! its own result and the combined objective is their weighted sum.
+
+mod common;
+
+use gearopt::analysis::simulate;
+use gearopt::contact::{QuasiStaticSettings, quasi_static};
+use gearopt::input::{Design, DesignForm, LoadCase, PhysicalSpec, parse_design};
+use gearopt::model::build::{design_laws, physical_stages, train_from_design};
+use gearopt::settings::{SimSettings, StepsPerPeriod, Transient};
+use std::path::Path;
+
+fn text(rel: &str) -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)).unwrap()
+}
+
+fn parse(t: &str) -> gearopt::Result<Design> {
+    parse_design(t, Path::new("cases.toml"))
+}
+
+fn physical(d: &Design) -> &PhysicalSpec {
+    match &d.form {
+        DesignForm::Physical(p) => p,
+        DesignForm::Dimensionless(_) => panic!("a physical design"),
+    }
+}
+
+/// The helical relieved fixture with a coast flank of its own on gears 1
+/// and 2 (a smaller tip relief than the drive flank's).
+fn helical_with_coast() -> String {
+    text("tests/fixtures/helical-relief.toml").replace(
+        "[modifications.gear3.drive]",
+        "[modifications.gear1.coast]\ntip_relief = { amount_um = 3.0, start = { roll_length_mm = 1.0 } }\n\
+         [modifications.gear2.coast]\ncrowning_um = 5.0\n[modifications.gear3.drive]",
+    )
+}
+
+fn case(name: &str, torque_pct: f64) -> LoadCase {
+    LoadCase {
+        name: name.into(),
+        torque: gearopt::input::CaseTorque::FullLoadPct {
+            pct: torque_pct.abs(),
+        },
+        coast: torque_pct < 0.0,
+        speed_range_rpm: None,
+        weight: 1.0,
+    }
+}
+
+#[test]
+fn the_coast_case_law_is_the_coast_flank_under_the_negative_torque() {
+    let d = parse(&helical_with_coast()).unwrap();
+    let p = physical(&d);
+    let laws = design_laws(d.teeth, p, &physical_stages(d.teeth, p).unwrap()).unwrap();
+    let c = d.for_load_case(&case("coast", -100.0)).unwrap();
+    let pc = physical(&c);
+    let mirrored = design_laws(c.teeth, pc, &physical_stages(c.teeth, pc).unwrap()).unwrap();
+    let qs = QuasiStaticSettings { psi_samples: 64 };
+    for s in 0..2 {
+        // The automatic slice count converges the loaded flank's TE, which
+        // is the coast flank in the coast case: compared at its count.
+        let law = laws[s].with_slice_count(mirrored[s].n_slices()).unwrap();
+        let t = p.torque_nm * if s == 0 { 1.0 } else { d.teeth[1] as f64 / d.teeth[0] as f64 };
+        let coast = quasi_static(&law, -t, &qs).unwrap();
+        let drive_of_mirror = quasi_static(&mirrored[s], t, &qs).unwrap();
+        let drive = quasi_static(&law, t, &qs).unwrap();
+        assert_eq!(coast.flank, gearopt::contact::Flank::Coast);
+        // Loaded TE u_s + b on the coast flank is minus u_s - b of the
+        // mirrored drive flank, sample by sample.
+        let err = coast
+            .te_um
+            .iter()
+            .zip(&drive_of_mirror.te_um)
+            .map(|(a, b)| (a + b).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-9 * coast.te_pp_um.max(1.0), "stage {s}: {err}");
+        assert!(coast.te_mean_um < 0.0, "{}", coast.te_mean_um);
+        // Stage 1 has coast flanks of its own, so its coast TE differs from
+        // the drive flank's; stage 2 has none and is the drive flank's mirror.
+        let diff = coast
+            .te_um
+            .iter()
+            .zip(&drive.te_um)
+            .map(|(a, b)| (a + b).abs())
+            .fold(0.0, f64::max);
+        if s == 0 {
+            assert!(diff > 0.05, "stage 1 coast and drive TE differ: {diff}");
+        } else {
+            assert!(diff < 1e-9 * drive.te_pp_um.max(1.0), "stage 2: {diff}");
+        }
+    }
+}
+
+/// The spur reducer on the contact law of unmodified spur gears.
+fn spur_contact() -> Design {
+    let t: String = text("designs/spur-reducer.toml")
+        .lines()
+        .filter(|l| !l.starts_with("static_te_um") && !l.starts_with("quality"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    parse(&t).unwrap()
+}
+
+fn settings() -> SimSettings {
+    SimSettings {
+        steps_per_period: StepsPerPeriod::Fixed(128),
+        transient: Transient::Fixed(300),
+        measure_periods: 40,
+        ..SimSettings::default()
+    }
+}
+
+#[test]
+fn a_coast_case_runs_the_dynamics_of_the_negative_torque_on_the_coast_flank() {
+    // The unmodified spur law has the same flanks both ways, so the coast
+    // case's train is the drive train; run with the loads negated it is in
+    // contact on the coast flank (u < -b), and its response is the
+    // mirror image of the coast case's.
+    let d = spur_contact();
+    let drive = train_from_design(&d).unwrap();
+    let c = d.for_load_case(&case("coast", -100.0)).unwrap();
+    let mirrored = train_from_design(&c).unwrap();
+    let mut negative = drive.clone();
+    negative.params.f1 = -negative.params.f1;
+    negative.params.f2 = -negative.params.f2;
+    let s = settings();
+    let y0 = [0.0; 6];
+    for rpm in [3000.0, 9000.0] {
+        let w = drive.physical.as_ref().unwrap().omega1_from_rpm(rpm);
+        let direct = simulate(&negative, w, 0.3, &s, &y0, None).unwrap();
+        let case = simulate(&mirrored, w, 0.3, &s, &y0, None).unwrap();
+        // Contact on the coast flank most of the time when negated; on
+        // the drive flank in the case's (mirrored) coordinates.
+        for st in 0..2 {
+            assert!(
+                direct.backside_fraction[st] > 0.9,
+                "{rpm} rpm stage {}: {:?}",
+                st + 1,
+                direct.backside_fraction
+            );
+            assert!(case.backside_fraction[st] < 0.1, "{:?}", case.backside_fraction);
+            assert!(
+                (direct.backside_fraction[st] - (1.0 - case.backside_fraction[st] - case.separation_fraction[st]))
+                    .abs()
+                    < 1e-9
+            );
+        }
+        let rel = common::max_rel(&direct.rms.to_array(), &case.rms.to_array());
+        assert!(rel < 1e-9, "{rpm} rpm: RMS differ by {rel}");
+        let rel = common::max_rel(&direct.mesh_force_std_dev, &case.mesh_force_std_dev);
+        assert!(rel < 1e-9, "{rpm} rpm: dynamic mesh forces differ by {rel}");
+    }
+}
+
+#[test]
+fn differing_coast_modifications_give_different_coast_results() {
+    // Coast flanks equal to the drive flanks: the coast case at full load
+    // is the drive case, to the bit; coast flanks of their own: not.
+    let plain = parse(&text("tests/fixtures/helical-relief.toml")).unwrap();
+    let own = parse(&helical_with_coast()).unwrap();
+    let s = settings();
+    let y0 = [0.0; 6];
+    let run = |d: &Design, pct: f64| {
+        let c = d.for_load_case(&case("c", pct)).unwrap();
+        let t = train_from_design(&c).unwrap();
+        let w = t.physical.as_ref().unwrap().omega1_from_rpm(7000.0);
+        simulate(&t, w, 0.2, &s, &y0, None).unwrap()
+    };
+    let (drive, coast) = (run(&plain, 100.0), run(&plain, -100.0));
+    assert_eq!(drive.rms.to_array(), coast.rms.to_array());
+    let (drive, coast) = (run(&own, 100.0), run(&own, -100.0));
+    let rel = common::max_rel(&drive.mesh_force_std_dev, &coast.mesh_force_std_dev);
+    assert!(rel > 1e-3, "own coast flanks: {rel}");
+    // The drive case of the design with coast flanks is that of the plain
+    // design: the coast flanks play no part under a positive torque.
+    assert_eq!(drive.rms.to_array(), run(&plain, 100.0).rms.to_array());
+}
+
+#[test]
+fn load_case_tables_are_checked_with_their_field() {
+    let base = text("tests/fixtures/helical-relief.toml");
+    let bad = |table: &str, field: &str| {
+        let e = parse(&format!("{base}\n{table}")).unwrap_err().to_string();
+        assert!(e.contains(field), "{table}: {e}");
+    };
+    bad("[[load_case]]\nname = \"a\"\n", "load_case[0].torque_nm");
+    bad(
+        "[[load_case]]\nname = \"a\"\ntorque_nm = 10.0\ntorque_pct = 5.0\n",
+        "exactly one of",
+    );
+    bad("[[load_case]]\nname = \"a\"\ntorque_nm = 0.0\n", "load_case[0].torque_nm");
+    bad("[[load_case]]\nname = \"a\"\ntorque_pct = 250.0\n", "load_case[0].torque_pct");
+    bad(
+        "[[load_case]]\nname = \"a\"\ntorque_pct = 50.0\nweight = -1.0\n",
+        "load_case[0].weight",
+    );
+    bad(
+        "[[load_case]]\nname = \"a\"\ntorque_pct = 50.0\nspeed_range_rpm = [1000.0, 5000.0]\n",
+        "load_case[0].speed_range_rpm",
+    );
+    bad(
+        "[[load_case]]\nname = \"a\"\ntorque_pct = 50.0\n[[load_case]]\nname = \"a\"\ntorque_pct = 20.0\n",
+        "load_case[1].name",
+    );
+    bad(
+        "[[load_case]]\nname = \"a\"\ntorque_pct = 50.0\nspeed = 3\n",
+        "unknown field `speed`",
+    );
+    bad(
+        "[[load_case]]\nname = \"a\"\ntorque_curve_nm = [[2000.0, -50.0], [16000.0, 20.0]]\n",
+        "load_case[0].torque_curve_nm[1][1]",
+    );
+    bad(
+        "[[load_case]]\nname = \"a\"\ntorque_curve_nm = [[3000.0, 50.0], [16000.0, 20.0]]\n",
+        "load_case[0].torque_curve_nm",
+    );
+    // A coast case needs the contact law: the synthetic TE of the spur
+    // reducer has no coast flank.
+    let spur = parse(&format!(
+        "{}\n[[load_case]]\nname = \"coast\"\ntorque_nm = -50.0\n",
+        text("designs/spur-reducer.toml")
+    ))
+    .unwrap();
+    let e = spur.for_load_case(&spur.load_cases[0]).unwrap_err().to_string();
+    assert!(e.contains("load_case \"coast\"") && e.contains("static_te_um"), "{e}");
+    // A dimensionless design takes none.
+    let e = parse(&format!(
+        "{}\n[[load_case]]\nname = \"a\"\ntorque_pct = 50.0\n",
+        text("designs/paper-40-20.toml")
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("load_case") && e.contains("dimensionless"), "{e}");
+}
+
+#[test]
+fn a_case_scales_the_full_load_curve_and_keeps_its_band() {
+    let d = parse(&text("designs/e-axle.toml")).unwrap();
+    let c = d
+        .for_load_case(&LoadCase {
+            speed_range_rpm: Some([4000.0, 12000.0]),
+            ..case("part", 30.0)
+        })
+        .unwrap();
+    assert_eq!(c.operating.speed_rpm, Some([4000.0, 12000.0]));
+    for rpm in [4000.0, 5449.0, 8000.0, 12000.0] {
+        let (a, b) = (d.operating.torque_at_rpm(rpm), c.operating.torque_at_rpm(rpm));
+        assert!((b - 0.3 * a).abs() < 1e-9 * a, "{rpm}: {a} {b}");
+    }
+    // The case's design torque is its largest over its own band.
+    assert!((physical(&c).torque_nm - 0.3 * 340.0).abs() < 1e-9);
+    assert!(c.load_cases.is_empty());
+    // The default case is the design itself.
+    assert_eq!(
+        d.for_load_case(&LoadCase::full_load()).unwrap(),
+        Design {
+            load_cases: Vec::new(),
+            ..d.clone()
+        }
+    );
+}
