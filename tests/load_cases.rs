@@ -262,3 +262,112 @@ fn a_case_scales_the_full_load_curve_and_keeps_its_band() {
         }
     );
 }
+
+fn fixture(rel: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(rel)
+        .to_string_lossy()
+        .into_owned()
+}
+
+#[test]
+fn check_reports_every_case_and_the_weighted_combination() {
+    let path = fixture("tests/fixtures/load-cases.toml");
+    let r = common::gearopt_json(&["check", &path]);
+    let cases = r["load_cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    let (drive, coast) = (&cases[0], &cases[1]);
+    assert_eq!(drive["name"], "drive");
+    assert_eq!(coast["coast"], true);
+    assert_eq!(coast["loaded_flank"], "coast");
+    assert_eq!(coast["torque_nm"], -60.0);
+    assert_eq!(coast["band_rpm"], serde_json::json!([6000.0, 16000.0]));
+    assert_eq!(drive["reference"], true);
+    for s in 0..2 {
+        assert!(drive["static_mesh_force_n"][s].as_f64().unwrap() > 0.0);
+        assert!(coast["static_mesh_force_n"][s].as_f64().unwrap() < 0.0);
+    }
+    let share = |c: &serde_json::Value| c["share"].as_f64().unwrap();
+    assert!((share(drive) - 0.75).abs() < 1e-15 && (share(coast) - 0.25).abs() < 1e-15);
+    // The combined objective as drawn is the shares' sum of the cases'.
+    let j = |c: &serde_json::Value| c["objective_as_drawn"].as_f64().unwrap();
+    let combined = r["search"]["optimum"]["at_zero"].as_f64().unwrap();
+    let sum = share(drive) * j(drive) + share(coast) * j(coast);
+    assert!((combined - sum).abs() <= 1e-12 * sum, "{combined} {sum}");
+    // Its best is no worse than the shares' sum at either case's optimum
+    // would allow: the combined J is searched, not one case's.
+    let best = r["search"]["optimum"]["best"].as_f64().unwrap();
+    assert!(best <= combined * (1.0 + 1e-12));
+    assert!(r["decision"].as_str().unwrap().contains("Judged over 2 load cases"));
+
+    // A case alone is the check of that case: the coast entry is what a
+    // design with the coast case only reports.
+    let text = std::fs::read_to_string(&path).unwrap();
+    let only = text
+        .split("[[load_case]]")
+        .next()
+        .unwrap()
+        .to_string()
+        + "[[load_case]]\nname = \"coast\"\ntorque_nm = -60.0\nspeed_range_rpm = [6000.0, 16000.0]\n";
+    let dir = tempfile::tempdir().unwrap();
+    let one = dir.path().join("coast.toml");
+    std::fs::write(&one, only).unwrap();
+    let alone = common::gearopt_json(&["check", one.to_str().unwrap()]);
+    let a = &alone["load_cases"][0];
+    for key in ["optimal_phi2", "worst_phi2", "reduction_vs_worst_pct", "uncertainty_pp", "matters"] {
+        assert_eq!(a[key], coast[key], "{key}");
+    }
+    assert_eq!(alone["optimal_phi2"], coast["optimal_phi2"]);
+}
+
+#[test]
+fn a_design_without_load_cases_reports_its_full_load_case() {
+    let path = fixture("tests/fixtures/helical-relief.toml");
+    let r = common::gearopt_json(&["check", &path, "--set", "advisor.speeds=5"]);
+    let cases = r["load_cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 1);
+    let c = &cases[0];
+    assert_eq!(c["name"], "full load");
+    assert_eq!(c["share"], 1.0);
+    assert_eq!(c["coast"], false);
+    assert_eq!(c["torque_nm"], 120.0);
+    for key in ["optimal_phi2", "worst_phi2", "reduction_vs_worst_pct", "matters", "decision"] {
+        assert_eq!(c[key], r[key], "{key}");
+    }
+    assert_eq!(c["objective_at_mounting"], r["mounting_objective"]);
+}
+
+#[test]
+fn the_review_shows_every_case_and_an_order_objective_over_cases_in_db() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.md");
+    let status = assert_cmd::Command::cargo_bin("gearopt")
+        .unwrap()
+        .args(["report", &fixture("tests/fixtures/load-cases.toml")])
+        .args(["--set", "advisor.objective=\"order-peak\"", "--set", "advisor.orders=[1]"])
+        .args(["--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let md = std::fs::read_to_string(&out).unwrap();
+    for words in [
+        "## Load cases",
+        "| drive | 75 % | drive, 100 % of full load | 2000-16000 | drive |",
+        "| coast | 25 % | coast, -60 N m | 6000-16000 | coast |",
+        "weighted over 2 load cases",
+        "Judged over 2 load cases",
+        "the case with the largest torque (drive)",
+    ] {
+        assert!(md.contains(words), "{words}\n{md}");
+    }
+    // The cases' own gains are in dB with an order objective.
+    let section = md.split("## Load cases").nth(1).unwrap();
+    let rows: Vec<&str> = section.lines().filter(|l| l.starts_with("| drive") || l.starts_with("| coast")).collect();
+    assert_eq!(rows.len(), 2);
+    assert!(rows.iter().all(|r| r.contains(" dB +/- ")), "{rows:?}");
+}

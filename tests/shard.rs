@@ -243,7 +243,7 @@ fn study_merges_to_the_unsharded_catalogue() {
     let csv = std::fs::read_to_string(s.join("study.csv")).unwrap();
     assert_eq!(csv.lines().count(), 4, "{csv}");
     let svg = std::fs::read_to_string(s.join("study.svg")).unwrap();
-    assert!(svg.contains("vibration (mm/s)") && svg.contains("gear mass (kg)"));
+    assert!(svg.contains("weighted RMS mesh velocity (mm/s)") && svg.contains("gear mass (kg)"));
 }
 
 /// A sweep shard and its part's bytes.

@@ -479,7 +479,7 @@ fn figure(base: &Design, rows: &[RatioRow]) -> Result<String> {
                 Axes::new(
                     format!("{}: best tooth set per ratio", base.name),
                     "ratio I",
-                    "vibration (mm/s)",
+                    "weighted RMS mesh velocity (mm/s)",
                 ),
                 series(&|b| b.vibration_mm_s),
             ),
@@ -569,7 +569,7 @@ fn catalogue(
     );
     let _ = writeln!(
         md,
-        "| ratio | sets | rank 1 teeth | modules (mm) | face widths (mm) | mass (kg) | vibration (mm/s) | Phi_2 | phasing | ISO 6336 | report |"
+        "| ratio | sets | rank 1 teeth | modules (mm) | face widths (mm) | mass (kg) | weighted RMS mesh velocity (mm/s) | Phi_2 | phasing | ISO 6336 | report |"
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
     for r in rows {

@@ -395,7 +395,7 @@ fn ranked_table(md: &mut String, rec: &Recommendation) {
         .any(|c| c.helix_angle_deg.iter().any(|&b| b > 0.0));
     let _ = writeln!(
         md,
-        "## Ranked candidates\n\n| rank | teeth | ratio (error) | {} | face widths (mm) | centre distances (mm) | Phi_2 | phasing matters? | optimal phi_2 | mounting angle | vs worst | tolerance loss | vibration (mm/s) | mass (kg) | Pareto layer (1 = front) | ISO 6336 with the model's K_v | sizing loop |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|{}",
+        "## Ranked candidates\n\n| rank | teeth | ratio (error) | {} | face widths (mm) | centre distances (mm) | Phi_2 | phasing matters? | optimal phi_2 | mounting angle | vs worst | tolerance loss | weighted RMS mesh velocity (mm/s) | mass (kg) | Pareto layer (1 = front) | ISO 6336 with the model's K_v | sizing loop |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|{}",
         if helical {
             "normal modules m_n (mm) | helix angles beta (deg)"
         } else {

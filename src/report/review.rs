@@ -1093,6 +1093,9 @@ pub fn design_review_with_check(
             "speed grid NOT converged"
         }
     );
+    if check.load_cases.len() > 1 {
+        let _ = writeln!(md, "## Load cases\n\n{}", load_cases_section(&check));
+    }
     let _ = writeln!(
         md,
         "## Inputs and assumptions\n\n{}",
@@ -1160,6 +1163,61 @@ pub fn design_review_with_check(
         text: md,
     });
     Ok((files, check))
+}
+
+/// The load cases of a check (docs/advice.md section 1c): one row per
+/// case, then what the rest of the review describes.
+pub fn load_cases_section(check: &CheckReport) -> String {
+    let is_db = check.reduction_vs_worst_db.is_some();
+    let gain = |pct: f64, db: Option<f64>, unc: f64, unc_db: Option<f64>| match (db, unc_db) {
+        (Some(d), Some(u)) if is_db => format!("{} dB +/- {} dB", f(d, 2), f(u, 2)),
+        _ => format!("{} % +/- {} %", f(pct, 2), f(unc, 2)),
+    };
+    let mut md = String::from(
+        "| case | share | torque | band (rpm) | loaded flank | static mesh force F_t (N), stage 1 / 2 | own best phi_2 | own best vs own worst | phasing for this case | recommended mounting vs as drawn |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for c in &check.load_cases {
+        let at = match c.mounting_vs_drawn_db {
+            Some(d) if is_db => format!("{} dB", f(-d + 0.0, 2)),
+            _ => format!("{} %", f(-c.mounting_vs_drawn_pct + 0.0, 2)),
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {} % | {} | {}-{} | {} | {} / {} | {} | {} | {} | {} |",
+            super::md_text(&c.name),
+            f(100.0 * c.share, 0),
+            c.torque,
+            f(c.band_rpm[0], 0),
+            f(c.band_rpm[1], 0),
+            c.loaded_flank,
+            f(c.static_mesh_force_n[0], 0),
+            f(c.static_mesh_force_n[1], 0),
+            f(c.optimal_phi2, 4),
+            gain(
+                c.reduction_vs_worst_pct,
+                c.reduction_vs_worst_db,
+                c.uncertainty_pp,
+                c.uncertainty_db
+            ),
+            if c.matters { "matters" } else { "does not matter" },
+            at
+        );
+    }
+    let reference = check
+        .load_cases
+        .iter()
+        .find(|c| c.reference)
+        .map_or(String::new(), |c| c.name.clone());
+    let _ = writeln!(
+        md,
+        "\nThe decision's figures are those of the combined objective J = sum of share x J of each case \
+         (docs/advice.md section 1c); a negative change against as drawn is a gain for that case. The \
+         phasing plot shows the combined J; the loads, the rating, the per-speed figures and the map are \
+         those of the case with the largest torque ({}) at the combined optimum.\n",
+        super::md_text(&reference)
+    );
+    md
 }
 
 /// The review of a design whose band holds an unbounded response

@@ -70,6 +70,10 @@ pub struct LoadCaseResult {
     pub max_contact_loss: [f64; 2],
     /// The case's own decision sentence.
     pub decision: String,
+    /// Whether this is the reference case (the largest torque, first of
+    /// equals): the combined report's loads, rating and per-speed figures
+    /// are its own at the combined optimum.
+    pub reference: bool,
 }
 
 /// A load case checked on its own.
@@ -94,7 +98,7 @@ fn case_loads(case: &LoadCase, d: &Design, train: &GearTrain) -> ([f64; 2], [f64
 
 /// The entry of a case whose report is `r`, with the shares `share` and
 /// the objective at the recommended mounting `at_mounting`.
-fn case_result(run: &CaseRun, share: f64, at_mounting: f64) -> LoadCaseResult {
+fn case_result(run: &CaseRun, share: f64, at_mounting: f64, reference: bool) -> LoadCaseResult {
     let (case, r) = (&run.case, &run.report);
     let (forces, range) = case_loads(case, &run.design, &run.train);
     let is_order = r.reduction_vs_worst_db.is_some();
@@ -130,6 +134,7 @@ fn case_result(run: &CaseRun, share: f64, at_mounting: f64) -> LoadCaseResult {
         mounting_vs_drawn_db: db(vs),
         max_contact_loss: r.search.best_eval().max_contact_loss(),
         decision: r.decision.clone(),
+        reference,
     }
 }
 
@@ -142,7 +147,7 @@ pub(super) fn single_case(design: &Design, train: &GearTrain, r: &CheckReport) -
         train: train.clone(),
         report: r.clone(),
     };
-    case_result(&run, 1.0, r.mounting_objective)
+    case_result(&run, 1.0, r.mounting_objective, true)
 }
 
 /// Index of the reference case: the largest design torque (first among
@@ -337,7 +342,8 @@ pub(super) fn check_cases(
         .iter()
         .zip(&shares)
         .zip(&at_mounting)
-        .map(|((r, &sh), &j)| case_result(r, sh, j))
+        .enumerate()
+        .map(|(k, ((r, &sh), &j))| case_result(r, sh, j, k == k_ref))
         .collect();
     // A case's own optimum is a mounting someone would choose when its
     // phasing matters; it is called worse than as drawn for another case
