@@ -47,6 +47,8 @@ fn case(name: &str, torque_pct: f64) -> LoadCase {
         coast: torque_pct < 0.0,
         speed_range_rpm: None,
         weight: 1.0,
+        speed_weights: None,
+        duty_cycle: None,
     }
 }
 
@@ -63,7 +65,12 @@ fn the_coast_case_law_is_the_coast_flank_under_the_negative_torque() {
         // The automatic slice count converges the loaded flank's TE, which
         // is the coast flank in the coast case: compared at its count.
         let law = laws[s].with_slice_count(mirrored[s].n_slices()).unwrap();
-        let t = p.torque_nm * if s == 0 { 1.0 } else { d.teeth[1] as f64 / d.teeth[0] as f64 };
+        let t = p.torque_nm
+            * if s == 0 {
+                1.0
+            } else {
+                d.teeth[1] as f64 / d.teeth[0] as f64
+            };
         let coast = quasi_static(&law, -t, &qs).unwrap();
         let drive_of_mirror = quasi_static(&mirrored[s], t, &qs).unwrap();
         let drive = quasi_static(&law, t, &qs).unwrap();
@@ -141,9 +148,14 @@ fn a_coast_case_runs_the_dynamics_of_the_negative_torque_on_the_coast_flank() {
                 st + 1,
                 direct.backside_fraction
             );
-            assert!(case.backside_fraction[st] < 0.1, "{:?}", case.backside_fraction);
             assert!(
-                (direct.backside_fraction[st] - (1.0 - case.backside_fraction[st] - case.separation_fraction[st]))
+                case.backside_fraction[st] < 0.1,
+                "{:?}",
+                case.backside_fraction
+            );
+            assert!(
+                (direct.backside_fraction[st]
+                    - (1.0 - case.backside_fraction[st] - case.separation_fraction[st]))
                     .abs()
                     < 1e-9
             );
@@ -191,8 +203,14 @@ fn load_case_tables_are_checked_with_their_field() {
         "[[load_case]]\nname = \"a\"\ntorque_nm = 10.0\ntorque_pct = 5.0\n",
         "exactly one of",
     );
-    bad("[[load_case]]\nname = \"a\"\ntorque_nm = 0.0\n", "load_case[0].torque_nm");
-    bad("[[load_case]]\nname = \"a\"\ntorque_pct = 250.0\n", "load_case[0].torque_pct");
+    bad(
+        "[[load_case]]\nname = \"a\"\ntorque_nm = 0.0\n",
+        "load_case[0].torque_nm",
+    );
+    bad(
+        "[[load_case]]\nname = \"a\"\ntorque_pct = 250.0\n",
+        "load_case[0].torque_pct",
+    );
     bad(
         "[[load_case]]\nname = \"a\"\ntorque_pct = 50.0\nweight = -1.0\n",
         "load_case[0].weight",
@@ -224,8 +242,14 @@ fn load_case_tables_are_checked_with_their_field() {
         text("designs/spur-reducer.toml")
     ))
     .unwrap();
-    let e = spur.for_load_case(&spur.load_cases[0]).unwrap_err().to_string();
-    assert!(e.contains("load_case \"coast\"") && e.contains("static_te_um"), "{e}");
+    let e = spur
+        .for_load_case(&spur.load_cases[0])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("load_case \"coast\"") && e.contains("static_te_um"),
+        "{e}"
+    );
     // A dimensionless design takes none.
     let e = parse(&format!(
         "{}\n[[load_case]]\nname = \"a\"\ntorque_pct = 50.0\n",
@@ -233,7 +257,10 @@ fn load_case_tables_are_checked_with_their_field() {
     ))
     .unwrap_err()
     .to_string();
-    assert!(e.contains("load_case") && e.contains("dimensionless"), "{e}");
+    assert!(
+        e.contains("load_case") && e.contains("dimensionless"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -247,7 +274,10 @@ fn a_case_scales_the_full_load_curve_and_keeps_its_band() {
         .unwrap();
     assert_eq!(c.operating.speed_rpm, Some([4000.0, 12000.0]));
     for rpm in [4000.0, 5449.0, 8000.0, 12000.0] {
-        let (a, b) = (d.operating.torque_at_rpm(rpm), c.operating.torque_at_rpm(rpm));
+        let (a, b) = (
+            d.operating.torque_at_rpm(rpm),
+            c.operating.torque_at_rpm(rpm),
+        );
         assert!((b - 0.3 * a).abs() < 1e-9 * a, "{rpm}: {a} {b}");
     }
     // The case's design torque is its largest over its own band.
@@ -298,23 +328,30 @@ fn check_reports_every_case_and_the_weighted_combination() {
     // would allow: the combined J is searched, not one case's.
     let best = r["search"]["optimum"]["best"].as_f64().unwrap();
     assert!(best <= combined * (1.0 + 1e-12));
-    assert!(r["decision"].as_str().unwrap().contains("Judged over 2 load cases"));
+    assert!(
+        r["decision"]
+            .as_str()
+            .unwrap()
+            .contains("Judged over 2 load cases")
+    );
 
     // A case alone is the check of that case: the coast entry is what a
     // design with the coast case only reports.
     let text = std::fs::read_to_string(&path).unwrap();
-    let only = text
-        .split("[[load_case]]")
-        .next()
-        .unwrap()
-        .to_string()
+    let only = text.split("[[load_case]]").next().unwrap().to_string()
         + "[[load_case]]\nname = \"coast\"\ntorque_nm = -60.0\nspeed_range_rpm = [6000.0, 16000.0]\n";
     let dir = tempfile::tempdir().unwrap();
     let one = dir.path().join("coast.toml");
     std::fs::write(&one, only).unwrap();
     let alone = common::gearopt_json(&["check", one.to_str().unwrap()]);
     let a = &alone["load_cases"][0];
-    for key in ["optimal_phi2", "worst_phi2", "reduction_vs_worst_pct", "uncertainty_pp", "matters"] {
+    for key in [
+        "optimal_phi2",
+        "worst_phi2",
+        "reduction_vs_worst_pct",
+        "uncertainty_pp",
+        "matters",
+    ] {
         assert_eq!(a[key], coast[key], "{key}");
     }
     assert_eq!(alone["optimal_phi2"], coast["optimal_phi2"]);
@@ -331,7 +368,13 @@ fn a_design_without_load_cases_reports_its_full_load_case() {
     assert_eq!(c["share"], 1.0);
     assert_eq!(c["coast"], false);
     assert_eq!(c["torque_nm"], 120.0);
-    for key in ["optimal_phi2", "worst_phi2", "reduction_vs_worst_pct", "matters", "decision"] {
+    for key in [
+        "optimal_phi2",
+        "worst_phi2",
+        "reduction_vs_worst_pct",
+        "matters",
+        "decision",
+    ] {
         assert_eq!(c[key], r[key], "{key}");
     }
     assert_eq!(c["objective_at_mounting"], r["mounting_objective"]);
@@ -344,7 +387,12 @@ fn the_review_shows_every_case_and_an_order_objective_over_cases_in_db() {
     let status = assert_cmd::Command::cargo_bin("gearopt")
         .unwrap()
         .args(["report", &fixture("tests/fixtures/load-cases.toml")])
-        .args(["--set", "advisor.objective=\"order-peak\"", "--set", "advisor.orders=[1]"])
+        .args([
+            "--set",
+            "advisor.objective=\"order-peak\"",
+            "--set",
+            "advisor.orders=[1]",
+        ])
         .args(["--quiet", "--out"])
         .arg(&out)
         .output()
@@ -367,7 +415,177 @@ fn the_review_shows_every_case_and_an_order_objective_over_cases_in_db() {
     }
     // The cases' own gains are in dB with an order objective.
     let section = md.split("## Load cases").nth(1).unwrap();
-    let rows: Vec<&str> = section.lines().filter(|l| l.starts_with("| drive") || l.starts_with("| coast")).collect();
+    let rows: Vec<&str> = section
+        .lines()
+        .filter(|l| l.starts_with("| drive") || l.starts_with("| coast"))
+        .collect();
     assert_eq!(rows.len(), 2);
     assert!(rows.iter().all(|r| r.contains(" dB +/- ")), "{rows:?}");
+}
+
+#[test]
+fn speed_weights_weight_the_band_objective() {
+    use gearopt::design::check::start_objective;
+    use gearopt::model::build::settings_from;
+    // The same evaluation with and without weights: J is the weighted mean
+    // of the points' values, and speeds that weigh 0 do not count.
+    let base = text("tests/fixtures/helical-relief.toml")
+        + "\n[advisor]\nspeeds = 7\ndirections = \"up\"\n";
+    let plain = parse(&base).unwrap();
+    let weighted = parse(&format!(
+        "{base}\n[[load_case]]\nname = \"city\"\ntorque_pct = 100.0\n\
+         speed_weights = [[2000.0, 0.0], [6000.0, 4.0], [10000.0, 0.0]]\n"
+    ))
+    .unwrap();
+    let wd = weighted.for_load_case(&weighted.load_cases[0]).unwrap();
+    let t = train_from_design(&plain).unwrap();
+    let s = settings_from(&plain.numerics);
+    let o = start_objective(&plain, &t, &s).unwrap();
+    let ow = start_objective(&wd, &t, &s).unwrap();
+    assert!(o.speed_weights.is_none() && ow.speed_weights.is_some());
+    let e = o.eval(&t, 0.1, &[0.0; 6], &|_| {}).unwrap();
+    let ew = ow.eval(&t, 0.1, &[0.0; 6], &|_| {}).unwrap();
+    let p = t.physical.as_ref().unwrap();
+    let (mut sum, mut total) = (0.0, 0.0);
+    for pt in ew.points() {
+        let rpm = p.rpm_from_omega1(pt.omega1);
+        let w = if rpm <= 6000.0 {
+            4.0 * (rpm - 2000.0) / 4000.0
+        } else {
+            (4.0 * (10000.0 - rpm) / 4000.0).max(0.0)
+        };
+        sum += w * pt.value;
+        total += w;
+    }
+    assert!(
+        (ew.value - sum / total).abs() < 1e-12 * ew.value,
+        "{} {}",
+        ew.value,
+        sum / total
+    );
+    // The points are the unweighted evaluation's; only J differs.
+    assert_eq!(
+        e.points().map(|p| p.value).collect::<Vec<_>>(),
+        ew.points().map(|p| p.value).collect::<Vec<_>>()
+    );
+    assert_ne!(e.value, ew.value);
+}
+
+/// A design with one load case reading the duty cycle `csv` (written
+/// beside it) with the extra keys `keys`.
+fn with_duty_cycle(csv: &str, keys: &str) -> (tempfile::TempDir, gearopt::Result<Design>) {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("cycle.csv"), csv).unwrap();
+    let toml = dir.path().join("d.toml");
+    std::fs::write(
+        &toml,
+        format!(
+            "{}\n[[load_case]]\nname = \"cycle\"\nduty_cycle_csv = \"cycle.csv\"\n{keys}\n",
+            text("tests/fixtures/helical-relief.toml")
+        ),
+    )
+    .unwrap();
+    let d = gearopt::input::load_design(&toml);
+    (dir, d)
+}
+
+#[test]
+fn a_duty_cycle_gives_the_time_share_and_the_mean_torque_per_speed() {
+    // 2000-16000 rpm in 24 bins of 583.3 rpm. Drive samples: 10 s at
+    // 3000 rpm (bin 1) with 100 and 140 N m for 5 s each, 30 s at 9000 rpm
+    // (bin 12) at 60 N m; coast samples (-40 N m) do not count for a
+    // drive case, nor does a sample beyond the band.
+    let csv = "# a drive cycle\ntime_s,speed_rpm,torque_nm,gear\n\
+               0,3000,100,1\n5,3000,140,1\n10,9000,60,1\n40,9000,-40,1\n50,17000,50,1\n60,17000,50,1\n";
+    let (_dir, d) = with_duty_cycle(csv, "flank = \"drive\"");
+    let d = d.unwrap();
+    let c = &d.load_cases[0];
+    let dc = c.duty_cycle.as_ref().unwrap();
+    assert_eq!((dc.samples, dc.counted, dc.timed), (6, 3, true));
+    assert!((dc.counted_time_s - 40.0).abs() < 1e-12 && (dc.total_time_s - 70.0).abs() < 1e-12);
+    let cd = d.for_load_case(c).unwrap();
+    let width = 14000.0 / 24.0;
+    let centre = |b: f64| 2000.0 + (b + 0.5) * width;
+    // Time shares at the bin centres: 10/40 and 30/40.
+    assert!((cd.operating.speed_weight_at_rpm(centre(1.0)) - 0.25).abs() < 1e-12);
+    assert!((cd.operating.speed_weight_at_rpm(centre(12.0)) - 0.75).abs() < 1e-12);
+    assert_eq!(cd.operating.speed_weight_at_rpm(centre(6.0)), 0.0);
+    // The time-mean torque of each bin, and the line between them.
+    let t = |rpm: f64| cd.operating.torque_at_rpm(rpm);
+    assert!((t(centre(1.0)) - 120.0).abs() < 1e-9);
+    assert!((t(centre(12.0)) - 60.0).abs() < 1e-9);
+    assert!((t(centre(6.0)) - (120.0 + 5.0 / 11.0 * (60.0 - 120.0))).abs() < 1e-9);
+    assert!((t(16000.0) - 60.0).abs() < 1e-9);
+    assert!(c.torque_words().contains("duty cycle"));
+    // The coast flank of the same file: the one coast sample.
+    let (_dir, d) = with_duty_cycle(csv, "flank = \"coast\"");
+    let d = d.unwrap();
+    assert!(d.load_cases[0].coast);
+    let cd = d.for_load_case(&d.load_cases[0]).unwrap();
+    assert!((cd.operating.torque_at_rpm(9000.0) - 40.0).abs() < 1e-9);
+}
+
+#[test]
+fn duty_cycle_errors_name_the_file_line_and_column() {
+    let bad = |csv: &str, keys: &str, words: &[&str]| {
+        let (_dir, d) = with_duty_cycle(csv, keys);
+        let e = d.unwrap_err().to_string();
+        for w in words {
+            assert!(e.contains(w), "{w}: {e}");
+        }
+    };
+    let k = "flank = \"drive\"";
+    bad(
+        "speed_rad_s,torque_nm\n1,2\n",
+        k,
+        &["cycle.csv", "line 1", "speed_rad_s", "speed_rpm"],
+    );
+    bad(
+        "time_s,speed_rpm\n0,1000\n",
+        k,
+        &["speed_rpm and torque_nm"],
+    );
+    bad(
+        "speed_rpm,torque_nm\n3000,10\n3000,abc\n",
+        k,
+        &["line 3", "torque_nm", "abc", "a finite number"],
+    );
+    bad(
+        "time_s,speed_rpm,torque_nm\n0,3000,10\n0,3000,10\n",
+        k,
+        &["line 3", "time_s", "after the previous sample"],
+    );
+    bad(
+        "speed_rpm,torque_nm\n3000,-10\n",
+        k,
+        &["drive flank", "torque_nm > 0"],
+    );
+    bad(
+        "speed_rpm,torque_nm\n3000,10\n",
+        "",
+        &["load_case[0].flank", "missing"],
+    );
+    bad(
+        "speed_rpm,torque_nm\n3000,10\n",
+        "flank = \"drive\"\nspeed_weights = [[2000.0, 1.0], [3000.0, 1.0]]",
+        &["load_case[0].speed_weights"],
+    );
+    bad(
+        "speed_rpm,torque_nm\n3000,10\n",
+        "torque_nm = 50.0\nflank = \"drive\"",
+        &["load_case[0].flank"],
+    );
+    // A missing file names its path.
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("d.toml");
+    std::fs::write(
+        &toml,
+        format!(
+            "{}\n[[load_case]]\nname = \"c\"\nduty_cycle_csv = \"nowhere.csv\"\nflank = \"drive\"\n",
+            text("tests/fixtures/helical-relief.toml")
+        ),
+    )
+    .unwrap();
+    let e = gearopt::input::load_design(&toml).unwrap_err().to_string();
+    assert!(e.contains("nowhere.csv"), "{e}");
 }

@@ -369,7 +369,11 @@ pub fn print_check(r: &CheckReport) -> Result<()> {
                 f2(c.reduction_vs_worst_pct),
                 f2(c.uncertainty_pp),
                 db(c.reduction_vs_worst_db),
-                if c.matters { "matters" } else { "does not matter" },
+                if c.matters {
+                    "matters"
+                } else {
+                    "does not matter"
+                },
                 f2(-c.mounting_vs_drawn_pct),
                 db(c.mounting_vs_drawn_db.map(|d| -d)),
             )?;

@@ -208,6 +208,34 @@ impl Measure {
     }
 }
 
+impl Measure {
+    /// [`Measure::combine`] of `(value, weight)` pairs: the weighted mean
+    /// (RMS), the largest of the points that weigh more than 0 (order
+    /// peak) or the root of the weighted mean square (order energy).
+    fn combine_weighted(&self, points: impl Iterator<Item = (f64, f64)>) -> f64 {
+        let (mut total, mut sum, mut sum_sq, mut max) = (0.0, 0.0, 0.0, 0.0f64);
+        for (v, w) in points {
+            if w <= 0.0 {
+                continue;
+            }
+            total += w;
+            sum += w * v;
+            sum_sq += w * v * v;
+            max = max_keeping_nan(max, v);
+        }
+        if total == 0.0 {
+            return 0.0;
+        }
+        match self {
+            Measure::Rms => sum / total,
+            Measure::Orders(m) => match m.spec.aggregate {
+                OrderAggregate::Peak => max,
+                OrderAggregate::Energy => (sum_sq / total).sqrt(),
+            },
+        }
+    }
+}
+
 /// The larger of `a` and `b`, NaN when either is (`f64::max` would drop a
 /// NaN and report the other).
 fn max_keeping_nan(a: f64, b: f64) -> f64 {
@@ -428,6 +456,12 @@ pub struct BandObjective {
     /// ([`BandObjective::with_measure`]).
     #[serde(default, skip_serializing_if = "Measure::is_rms")]
     pub measure: Measure,
+    /// A load case's time share over the speed (docs/advice.md section
+    /// 1c): points `[Omega1, weight]`, ascending, linear between them and 0
+    /// outside; `J` weights each speed by it ([`BandObjective::with_speed_weights`]).
+    /// `None` (omitted from JSON): every speed alike.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_weights: Option<Vec<[f64; 2]>>,
 }
 
 /// Default weights: RMS of `q1'` and `q2'` (the paper's vibration intensity).
@@ -490,7 +524,47 @@ impl BandObjective {
             settings,
             steady_state: SteadyState::Integrate,
             measure: Measure::Rms,
+            speed_weights: None,
         })
+    }
+
+    /// The same objective with the speeds weighted by `points` (`[Omega1,
+    /// weight]`, ascending, weights >= 0): at least one counted speed of
+    /// the grid must weigh more than 0.
+    pub fn with_speed_weights(mut self, points: Vec<[f64; 2]>) -> Result<Self> {
+        self.speed_weights = Some(points);
+        if !self
+            .speeds
+            .iter()
+            .any(|&w| self.measure.counts(w) && self.speed_weight(w) > 0.0)
+        {
+            return Err(Error::invalid(
+                "load_case.speed_weights",
+                "no weight at the objective's speeds",
+                "weights > 0 at some speed of the case's band (and of advisor.speed_range_rpm)",
+            ));
+        }
+        Ok(self)
+    }
+
+    /// The weight of the speed `omega1` (1 without speed weights).
+    pub fn speed_weight(&self, omega1: f64) -> f64 {
+        let Some(w) = &self.speed_weights else {
+            return 1.0;
+        };
+        let k = w.partition_point(|p| p[0] <= omega1);
+        if k == 0 {
+            return 0.0;
+        }
+        let [x0, w0] = w[k - 1];
+        if omega1 == x0 {
+            return w0;
+        }
+        if k == w.len() {
+            return 0.0;
+        }
+        let [x1, w1] = w[k];
+        w0 + (omega1 - x0) / (x1 - x0) * (w1 - w0)
     }
 
     /// The same objective measuring `measure`: an order measure has the
@@ -667,6 +741,14 @@ impl BandObjective {
                     branches.push((dir, b));
                 }
                 let value = match self.measure {
+                    // Speed weights: every measure on the weighted points.
+                    _ if self.speed_weights.is_some() => self.measure.combine_weighted(
+                        branches
+                            .iter()
+                            .flat_map(|(_, b)| b.iter())
+                            .filter(|p| self.measure.counts(p.omega1))
+                            .map(|p| (p.value, self.speed_weight(p.omega1))),
+                    ),
                     // Summed and divided as before (the same bits).
                     Measure::Rms => {
                         let total: f64 = branches

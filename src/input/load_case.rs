@@ -4,8 +4,10 @@
 use serde::{Deserialize, Serialize};
 
 use super::common::*;
+use super::duty_cycle::{DutyCycle, read_duty_cycle};
 use super::operating::{INPUT_TORQUE_NM_MAX, InputTorque, Operating, TorqueCurve, check_points};
 use crate::error::{Error, Result};
+use std::path::Path;
 
 /// Most load cases of a design: each is a full check of its own.
 pub const MAX_LOAD_CASES: usize = 8;
@@ -33,6 +35,14 @@ pub struct LoadCase {
     /// Share of the combined objective (operating time or concern), > 0;
     /// the weights are normalised by their sum.
     pub weight: f64,
+    /// The case's time share over the input speed, `[rpm, weight]`
+    /// (`speed_weights`, or from its duty cycle): linear between the
+    /// points, 0 outside; `None`: every speed of its band alike.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_weights: Option<Vec<[f64; 2]>>,
+    /// The duty cycle the case was read from (`duty_cycle_csv`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duty_cycle: Option<DutyCycle>,
 }
 
 /// The torque of a load case, as magnitudes (the sign is
@@ -68,6 +78,8 @@ impl LoadCase {
             coast: false,
             speed_range_rpm: None,
             weight: 1.0,
+            speed_weights: None,
+            duty_cycle: None,
         }
     }
 
@@ -77,6 +89,9 @@ impl LoadCase {
         let t = match &self.torque {
             CaseTorque::Constant { torque_nm } => format!("{torque_nm} N m"),
             CaseTorque::FullLoadPct { pct } => format!("{pct} % of full load"),
+            CaseTorque::Curve { points } if self.duty_cycle.is_some() => {
+                format!("the duty cycle's mean torque at {} speeds", points.len())
+            }
             CaseTorque::Curve { points } => format!("a curve of {} points", points.len()),
         };
         if self.coast {
@@ -130,6 +145,7 @@ impl LoadCase {
         };
         out.torque = Some(torque);
         out.input_power_kw = power;
+        out.speed_weights = self.speed_weights.clone();
         (out.max_torque_in_band_nm(), out)
     }
 }
@@ -143,6 +159,9 @@ pub(super) struct RawLoadCase {
     torque_curve_nm: Option<Vec<Vec<f64>>>,
     speed_range_rpm: Option<Vec<f64>>,
     weight: Option<f64>,
+    speed_weights: Option<Vec<Vec<f64>>>,
+    duty_cycle_csv: Option<String>,
+    flank: Option<String>,
 }
 
 /// The checked load cases of a design whose band is `band_rpm` (`None`: a
@@ -151,6 +170,7 @@ pub(super) struct RawLoadCase {
 pub(super) fn check_load_cases(
     raw: Option<Vec<RawLoadCase>>,
     band_rpm: Option<[f64; 2]>,
+    origin: &Path,
 ) -> Result<Vec<LoadCase>> {
     let Some(raw) = raw else {
         return Ok(Vec::new());
@@ -196,7 +216,8 @@ pub(super) fn check_load_cases(
         .into_iter()
         .filter_map(|(k, p)| p.then_some(k))
         .collect();
-        if given.len() != 1 {
+        let csv = r.duty_cycle_csv.is_some();
+        if given.len() > 1 || (given.is_empty() && !csv) {
             return Err(Error::invalid(
                 f("torque_nm"),
                 if given.is_empty() {
@@ -205,9 +226,45 @@ pub(super) fn check_load_cases(
                     given.join(" and ")
                 },
                 "exactly one of torque_nm (N m), torque_pct (% of the full-load torque) or \
-                 torque_curve_nm ([[rpm, N m], ...]); negative = coast",
+                 torque_curve_nm ([[rpm, N m], ...]), negative = coast; or duty_cycle_csv with \
+                 flank",
             ));
         }
+        if r.speed_weights.is_some() && csv {
+            return Err(Error::invalid(
+                f("speed_weights"),
+                "given with duty_cycle_csv",
+                "one of speed_weights and duty_cycle_csv (the duty cycle gives the weights)",
+            ));
+        }
+        let flank_coast = match (r.flank.as_deref(), csv && given.is_empty()) {
+            (None, false) => None,
+            (Some("drive"), true) => Some(false),
+            (Some("coast"), true) => Some(true),
+            (None, true) => {
+                return Err(Error::invalid(
+                    f("flank"),
+                    "missing",
+                    "\"drive\" or \"coast\": which samples of the duty cycle the case takes \
+                     (torque_nm > 0 or < 0)",
+                ));
+            }
+            (Some(w), true) => {
+                return Err(Error::invalid(
+                    f("flank"),
+                    format!("{w:?}"),
+                    "\"drive\" or \"coast\"",
+                ));
+            }
+            (Some(w), false) => {
+                return Err(Error::invalid(
+                    f("flank"),
+                    format!("{w:?}"),
+                    "no flank key but with duty_cycle_csv and no torque key (the torque's sign \
+                     is the flank)",
+                ));
+            }
+        };
         let speed_range_rpm = match r.speed_range_rpm {
             None => None,
             Some(v) => {
@@ -239,38 +296,59 @@ pub(super) fn check_load_cases(
         };
         let (torque, coast) = if let Some(t) = r.torque_nm {
             let t = nonzero("torque_nm", t, INPUT_TORQUE_NM_MAX)?;
-            (CaseTorque::Constant { torque_nm: t.abs() }, t < 0.0)
+            (Some(CaseTorque::Constant { torque_nm: t.abs() }), t < 0.0)
         } else if let Some(p) = r.torque_pct {
             let p = nonzero("torque_pct", p, LOAD_CASE_PCT_RANGE.1)?;
-            (CaseTorque::FullLoadPct { pct: p.abs() }, p < 0.0)
-        } else {
-            let pts = r.torque_curve_nm.unwrap_or_default();
+            (Some(CaseTorque::FullLoadPct { pct: p.abs() }), p < 0.0)
+        } else if let Some(pts) = r.torque_curve_nm {
             // One sign over the curve: the first point's.
-            let coast = pts
-                .first()
-                .and_then(|p| p.get(1))
-                .is_some_and(|&t| t < 0.0);
+            let coast = pts.first().and_then(|p| p.get(1)).is_some_and(|&t| t < 0.0);
             let sign = if coast { -1.0 } else { 1.0 };
             let abs: Vec<Vec<f64>> = pts
                 .iter()
-                .map(|p| p.iter().enumerate().map(|(k, &v)| if k == 1 { v * sign } else { v }).collect())
+                .map(|p| {
+                    p.iter()
+                        .enumerate()
+                        .map(|(k, &v)| if k == 1 { v * sign } else { v })
+                        .collect()
+                })
                 .collect();
             let field = f("torque_curve_nm");
-            let TorqueCurve::Points { points } = check_points(&field, &abs, case_band)
-                .map_err(|e| with_sign_hint(e, coast))?
+            let TorqueCurve::Points { points } =
+                check_points(&field, &abs, case_band).map_err(|e| with_sign_hint(e, coast))?
             else {
                 unreachable!("check_points returns points")
             };
-            (CaseTorque::Curve { points }, coast)
+            (Some(CaseTorque::Curve { points }), coast)
+        } else {
+            (None, flank_coast.unwrap_or(false))
+        };
+        let (torque, speed_weights, duty_cycle) = match &r.duty_cycle_csv {
+            Some(file) => {
+                let d = read_duty_cycle(&f("duty_cycle_csv"), file, origin, case_band, coast)?;
+                let torque = torque.unwrap_or_else(|| {
+                    if case_band[0] == case_band[1] {
+                        CaseTorque::Constant {
+                            torque_nm: d.torque[0][1],
+                        }
+                    } else {
+                        CaseTorque::Curve { points: d.torque }
+                    }
+                });
+                (torque, Some(d.weights), Some(d.summary))
+            }
+            None => {
+                let torque = torque.expect("a torque key without a duty cycle");
+                let w = r
+                    .speed_weights
+                    .map(|w| check_speed_weights(&f("speed_weights"), &w, case_band))
+                    .transpose()?;
+                (torque, w, None)
+            }
         };
         let weight = match r.weight {
             None => 1.0,
-            Some(w) => check_interval(
-                &f("weight"),
-                w,
-                (0.0, false),
-                (LOAD_CASE_WEIGHT_MAX, true),
-            )?,
+            Some(w) => check_interval(&f("weight"), w, (0.0, false), (LOAD_CASE_WEIGHT_MAX, true))?,
         };
         out.push(LoadCase {
             name,
@@ -278,7 +356,64 @@ pub(super) fn check_load_cases(
             coast,
             speed_range_rpm,
             weight,
+            speed_weights,
+            duty_cycle,
         });
+    }
+    Ok(out)
+}
+
+/// Most points of `speed_weights`.
+pub const SPEED_WEIGHTS_MAX_POINTS: usize = 1000;
+
+/// `speed_weights` named `field`: 2 to [`SPEED_WEIGHTS_MAX_POINTS`] pairs
+/// `[rpm, weight]`, rpm >= 0 strictly ascending, weights in [0, 1e9], some
+/// weight > 0 inside the case's band `band` (rpm).
+fn check_speed_weights(field: &str, points: &[Vec<f64>], band: [f64; 2]) -> Result<Vec<[f64; 2]>> {
+    if !(2..=SPEED_WEIGHTS_MAX_POINTS).contains(&points.len()) {
+        return Err(Error::invalid(
+            field,
+            format!("{} points", points.len()),
+            format!("2 to {SPEED_WEIGHTS_MAX_POINTS} points [rpm, weight]"),
+        ));
+    }
+    let mut out: Vec<[f64; 2]> = Vec::with_capacity(points.len());
+    for (i, p) in points.iter().enumerate() {
+        let [rpm, w]: [f64; 2] = p.as_slice().try_into().map_err(|_| {
+            Error::invalid(
+                format!("{field}[{i}]"),
+                fmt_list(p),
+                "a pair [input speed rpm, weight]",
+            )
+        })?;
+        let rpm = check_interval(&format!("{field}[{i}][0]"), rpm, (0.0, true), (1e9, true))?;
+        let w = check_interval(&format!("{field}[{i}][1]"), w, (0.0, true), (1e9, true))?;
+        if let Some(prev) = out.last()
+            && rpm <= prev[0]
+        {
+            return Err(Error::invalid(
+                format!("{field}[{i}][0]"),
+                rpm,
+                format!("an input speed above the previous point's {} rpm", prev[0]),
+            ));
+        }
+        out.push([rpm, w]);
+    }
+    // Some weight inside the band: at a point, or on a segment that
+    // overlaps it with a positive end.
+    let inside = out.windows(2).any(|s| {
+        let ([a, wa], [b, wb]) = (s[0], s[1]);
+        b >= band[0] && a <= band[1] && (wa > 0.0 || wb > 0.0)
+    });
+    if !inside {
+        return Err(Error::invalid(
+            field,
+            fmt_list(&out.iter().flatten().copied().collect::<Vec<_>>()),
+            format!(
+                "some weight > 0 inside the case's band [{}, {}] rpm",
+                band[0], band[1]
+            ),
+        ));
     }
     Ok(out)
 }

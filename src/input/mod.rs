@@ -40,6 +40,7 @@ use crate::error::{Error, Result};
 mod advisor;
 mod common;
 mod dimensionless;
+pub mod duty_cycle;
 mod gears;
 mod initial;
 mod limits;
@@ -380,7 +381,7 @@ pub(super) fn check(raw: RawDesign, origin: &Path) -> Result<Design> {
     let limits = check_limits(raw.limits)?;
     let advisor = check_advisor(raw.advisor)?;
     let rating = check_rating(raw.rating, physical)?;
-    let load_cases = check_load_cases(raw.load_case, operating.speed_rpm)?;
+    let load_cases = check_load_cases(raw.load_case, operating.speed_rpm, origin)?;
 
     Ok(Design {
         name: raw.name,

@@ -31,6 +31,13 @@ pub struct Operating {
     /// for a curve, so a constant-torque design serialises as before.
     #[serde(skip_serializing_if = "InputTorque::is_not_curve")]
     pub torque: Option<InputTorque>,
+    /// A load case's time share over the input speed (docs/model.md
+    /// section 24): points `[rpm, weight]`, rpm ascending, weights >= 0,
+    /// linear between the points and 0 outside them; the band objective
+    /// weights each speed by it. `None` (every speed alike) but in a load
+    /// case's design with `speed_weights` or a duty cycle.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speed_weights: Option<Vec<[f64; 2]>>,
 }
 
 /// The input torque T1 on gear 1 against the input speed.
@@ -132,6 +139,27 @@ impl TorqueCurve {
 pub const TORQUE_CURVE_MAX_POINTS: usize = 1000;
 
 impl Operating {
+    /// The speed weight at input speed `rpm` ([`Operating::speed_weights`]):
+    /// linear between the points, 0 outside them; 1 without weights.
+    pub fn speed_weight_at_rpm(&self, rpm: f64) -> f64 {
+        let Some(w) = &self.speed_weights else {
+            return 1.0;
+        };
+        let k = w.partition_point(|p| p[0] <= rpm);
+        if k == 0 {
+            return 0.0;
+        }
+        let [r0, w0] = w[k - 1];
+        if rpm == r0 {
+            return w0;
+        }
+        if k == w.len() {
+            return 0.0;
+        }
+        let [r1, w1] = w[k];
+        w0 + (rpm - r0) / (r1 - r0) * (w1 - w0)
+    }
+
     /// The input torque T1 at input speed `rpm` (N m on the input shaft):
     /// the constant torque, or the curve's. NaN for a dimensionless design
     /// (its load is `f1`, `f2`).
@@ -226,6 +254,7 @@ pub(super) fn check_operating_dimensionless(
             speed_rpm: None,
             input_power_kw: None,
             torque: None,
+            speed_weights: None,
         });
     };
     for (key, present) in [
@@ -259,6 +288,7 @@ pub(super) fn check_operating_dimensionless(
         speed_rpm: None,
         input_power_kw: None,
         torque: None,
+        speed_weights: None,
     })
 }
 
@@ -292,6 +322,7 @@ pub(super) fn check_operating_physical(
         speed_rpm: Some(speed_rpm),
         input_power_kw,
         torque: Some(torque),
+        speed_weights: None,
     };
     Ok((operating.max_torque_in_band_nm(), operating))
 }
@@ -414,7 +445,11 @@ fn check_load(
 /// a load case's): 2 to [`TORQUE_CURVE_MAX_POINTS`] pairs `[rpm, N m]`,
 /// rpm >= 0 strictly ascending, torque in (0, 1e9], the band `band` (rpm)
 /// inside the first and the last rpm.
-pub(super) fn check_points(field: &str, points: &[Vec<f64>], band: [f64; 2]) -> Result<TorqueCurve> {
+pub(super) fn check_points(
+    field: &str,
+    points: &[Vec<f64>],
+    band: [f64; 2],
+) -> Result<TorqueCurve> {
     if !(2..=TORQUE_CURVE_MAX_POINTS).contains(&points.len()) {
         return Err(Error::invalid(
             field,

@@ -970,6 +970,33 @@ const KEYS: &[Key] = &[
     ),
     key(
         "load_case",
+        "speed_weights",
+        Physical,
+        "The case's time share over the input speed: points [rpm, weight] ascending in rpm, \
+         weights >= 0, linear between the points and 0 outside them; the band objective \
+         weights each speed by it. Default every speed of the case's band alike.",
+        "[[2000.0, 1.0], [8000.0, 3.0], [16000.0, 0.5]]",
+    ),
+    key(
+        "load_case",
+        "duty_cycle_csv",
+        Physical,
+        "A CSV file (relative to this file) of samples from a drive cycle: header with \
+         speed_rpm, torque_nm and optionally time_s; at most 16 MiB, 1e6 samples. The case \
+         takes its time share over the speed from the samples of its flank inside its band \
+         and, without a torque key, their mean torque per speed (24 bins).",
+        "\"wltp-motor.csv\"",
+    ),
+    key(
+        "load_case",
+        "flank",
+        Physical,
+        "With duty_cycle_csv and no torque key: \"drive\" (the samples with torque_nm > 0) or \
+         \"coast\" (< 0).",
+        "\"drive\"",
+    ),
+    key(
+        "load_case",
         "weight",
         Physical,
         "Share of the combined objective (operating time or concern), in (0, 1e6]; the \

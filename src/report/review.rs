@@ -1200,7 +1200,11 @@ pub fn load_cases_section(check: &CheckReport) -> String {
                 c.uncertainty_pp,
                 c.uncertainty_db
             ),
-            if c.matters { "matters" } else { "does not matter" },
+            if c.matters {
+                "matters"
+            } else {
+                "does not matter"
+            },
             at
         );
     }

@@ -70,6 +70,12 @@ pub struct LoadCaseResult {
     pub max_contact_loss: [f64; 2],
     /// The case's own decision sentence.
     pub decision: String,
+    /// Whether J weights the case's speeds by its time share
+    /// (`speed_weights` or a duty cycle).
+    pub speed_weighted: bool,
+    /// The duty cycle the case was read from, when it was.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duty_cycle: Option<crate::input::duty_cycle::DutyCycle>,
     /// Whether this is the reference case (the largest torque, first of
     /// equals): the combined report's loads, rating and per-speed figures
     /// are its own at the combined optimum.
@@ -88,10 +94,9 @@ struct CaseRun {
 /// (N m) of a case's train.
 fn case_loads(case: &LoadCase, d: &Design, train: &GearTrain) -> ([f64; 2], [f64; 2]) {
     let sign = if case.coast { -1.0 } else { 1.0 };
-    let forces = train
-        .physical
-        .as_ref()
-        .map_or([f64::NAN; 2], |p| p.static_mesh_forces_n().map(|f| sign * f));
+    let forces = train.physical.as_ref().map_or([f64::NAN; 2], |p| {
+        p.static_mesh_forces_n().map(|f| sign * f)
+    });
     let band = d.operating.speed_rpm.unwrap_or([f64::NAN; 2]);
     (forces, band.map(|n| sign * d.operating.torque_at_rpm(n)))
 }
@@ -134,6 +139,8 @@ fn case_result(run: &CaseRun, share: f64, at_mounting: f64, reference: bool) -> 
         mounting_vs_drawn_db: db(vs),
         max_contact_loss: r.search.best_eval().max_contact_loss(),
         decision: r.decision.clone(),
+        speed_weighted: case.speed_weights.is_some(),
+        duty_cycle: case.duty_cycle.clone(),
         reference,
     }
 }
@@ -184,8 +191,8 @@ pub(super) fn check_cases(
     for case in &design.load_cases {
         let d = design.for_load_case(case)?;
         let t = train_from_design(&d)?;
-        let report = check_design_with(&d, &t, settings, s, progress)
-            .map_err(|e| in_case(e, &case.name))?;
+        let report =
+            check_design_with(&d, &t, settings, s, progress).map_err(|e| in_case(e, &case.name))?;
         runs.push(CaseRun {
             case: case.clone(),
             design: d,
@@ -304,12 +311,11 @@ pub(super) fn check_cases(
     let matters = reduction > bar;
     let mounting_reduction = pct(o.worst, at_round);
     let base = &runs[k_ref].report;
-    let order = base.objective.describe.clone().map(|d| {
-        format!(
-            "{d}, weighted over {} load cases",
-            runs.len()
-        )
-    });
+    let order = base
+        .objective
+        .describe
+        .clone()
+        .map(|d| format!("{d}, weighted over {} load cases", runs.len()));
     let all_converged = runs.iter().all(|r| r.report.objective.converged);
     let decision = decision_text(&DecisionInputs {
         order: order.clone(),
@@ -357,7 +363,10 @@ pub(super) fn check_cases(
         if chosen.is_empty() {
             continue;
         }
-        let phis: Vec<f64> = chosen.iter().map(|&a| runs[a].report.optimal_phi2).collect();
+        let phis: Vec<f64> = chosen
+            .iter()
+            .map(|&a| runs[a].report.optimal_phi2)
+            .collect();
         let evals = objectives[b].eval_many(&rb.train, &phis, y0, progress)?;
         let drawn = rb.report.search.optimum.at_zero;
         let bar = rb.report.uncertainty_pp.max(adv.spread_threshold_pct);
@@ -468,9 +477,9 @@ pub(super) fn check_cases(
     summary.stiffness_change_reduction_pp = stiff_dr;
     summary.uncertainty_pct = uncertainty_pct;
     summary.uncertainty_reduction_pp = uncertainty_pp;
-    let achievable = design.spline_positions.map(|_| {
-        achievable_of(train, &joint.reachable, &joint.reachable_values, o.at_zero)
-    });
+    let achievable = design
+        .spline_positions
+        .map(|_| achievable_of(train, &joint.reachable, &joint.reachable_values, o.at_zero));
     Ok(CheckReport {
         design: design.name.clone(),
         rule_matters,

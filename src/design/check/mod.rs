@@ -426,9 +426,16 @@ pub fn start_objective(
             start_speeds(band, &marks)
         }
     };
-    BandObjective::uniform(band, n, adv.weights, adv.directions, *settings)?
+    let o = BandObjective::uniform(band, n, adv.weights, adv.directions, *settings)?
         .with_steady_state(adv.steady_state, train)
-        .with_measure(Measure::of(&adv.objective, train, band)?)
+        .with_measure(Measure::of(&adv.objective, train, band)?)?;
+    // A load case's time share over the speed (docs/model.md section 24).
+    match (&design.operating.speed_weights, train.physical.as_ref()) {
+        (Some(w), Some(p)) => {
+            o.with_speed_weights(w.iter().map(|&[n, x]| [p.omega1_from_rpm(n), x]).collect())
+        }
+        _ => Ok(o),
+    }
 }
 
 /// Points at which the objective is evaluated across the tolerance band of
