@@ -589,3 +589,54 @@ fn duty_cycle_errors_name_the_file_line_and_column() {
     let e = gearopt::input::load_design(&toml).unwrap_err().to_string();
     assert!(e.contains("nowhere.csv"), "{e}");
 }
+
+#[test]
+fn simulate_and_sweep_run_a_named_case() {
+    let path = fixture("tests/fixtures/load-cases.toml");
+    let run = |case: &str| {
+        common::gearopt_json(&[
+            "simulate",
+            &path,
+            "--load-case",
+            case,
+            "--speed-rpm",
+            "9000",
+        ])
+    };
+    let (drive, coast) = (run("drive"), run("coast"));
+    // The coast case runs -60 N m: half the drive case's 120 N m, so its
+    // static mesh forces are half (their magnitudes; the mirrored flanks).
+    let force = |r: &serde_json::Value, s: usize| {
+        r["engineering"]["static_mesh_force_n"][s].as_f64().unwrap()
+    };
+    for s in 0..2 {
+        assert!((force(&coast, s) / force(&drive, s) - 0.5).abs() < 1e-12);
+    }
+    let sweep = common::gearopt_json(&[
+        "sweep",
+        &path,
+        "--load-case",
+        "coast",
+        "--speed-rpm",
+        "6000:16000:2000",
+    ]);
+    assert!(sweep.to_string().contains("6000"));
+    let out = assert_cmd::Command::cargo_bin("gearopt")
+        .unwrap()
+        .args([
+            "simulate",
+            &path,
+            "--load-case",
+            "nope",
+            "--speed-rpm",
+            "9000",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("--load-case") && e.contains("\"drive\", \"coast\""),
+        "{e}"
+    );
+}

@@ -356,7 +356,7 @@ pub fn print_check(r: &CheckReport) -> Result<()> {
         for c in &r.load_cases {
             let db = |x: Option<f64>| x.map_or(String::new(), |d| format!(" ({} dB)", f2(d)));
             outln!(
-                "    {}: {} over {}-{} rpm, share {} %, {} flank (static mesh forces {} / {} N): own                  best phi2 = {}, {} % +/- {} %{} against its worst; phasing {}; at the recommended                  mounting {} % against as drawn{}",
+                "    {}: {} over {}-{} rpm, share {} %, {} flank (static mesh forces {} / {} N): own best phi2 = {}, {} % +/- {} %{} against its worst; phasing {}; at the recommended mounting {} % against as drawn{}",
                 c.name,
                 c.torque,
                 f0(c.band_rpm[0]),
@@ -374,8 +374,8 @@ pub fn print_check(r: &CheckReport) -> Result<()> {
                 } else {
                     "does not matter"
                 },
-                f2(-c.mounting_vs_drawn_pct),
-                db(c.mounting_vs_drawn_db.map(|d| -d)),
+                f2(-c.mounting_vs_drawn_pct + 0.0),
+                db(c.mounting_vs_drawn_db.map(|d| -d + 0.0)),
             )?;
         }
     }

@@ -370,3 +370,74 @@ pub struct DryRunArg {
     #[arg(id = "dry_run", long = "dry-run")]
     pub on: bool,
 }
+
+/// `--load-case NAME`: run one of the design's `[[load_case]]` tables
+/// (its torque, band and, on the coast flank, the mirrored flanks;
+/// docs/model.md section 24) instead of the design's own operating point.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct LoadCaseArg {
+    /// Run the design's load case NAME (`[[load_case]] name`): its torque,
+    /// speed range and flank (coast: the mirrored flanks, docs/model.md
+    /// section 24); default the design's own `[operating]` torque.
+    #[arg(long = "load-case", value_name = "NAME")]
+    pub name: Option<String>,
+}
+
+impl LoadCaseArg {
+    /// `design` as it runs in the named case (unchanged without one), with
+    /// a note on stderr (unless `quiet`) of what the case is; a coast case
+    /// says that its figures are in the mirrored coordinates.
+    pub fn apply_noted(
+        &self,
+        design: gearopt::input::Design,
+        quiet: bool,
+    ) -> gearopt::Result<gearopt::input::Design> {
+        let case = self
+            .name
+            .as_ref()
+            .and_then(|n| design.load_cases.iter().find(|c| &c.name == n).cloned());
+        let out = self.apply(design)?;
+        if let (Some(c), false) = (case, quiet) {
+            super::output::errln!(
+                "gearopt: load case {:?} ({}){}",
+                c.name,
+                c.torque_words(),
+                if c.coast {
+                    ": the coast flank carries the load; states, forces and contact fractions are \
+                     those of the mirrored flanks (docs/model.md section 24): magnitudes as on \
+                     the coast flank, signs flipped, back-side contact = the drive flank"
+                } else {
+                    ""
+                }
+            );
+        }
+        Ok(out)
+    }
+
+    /// `design` as it runs in the named case (unchanged without one).
+    pub fn apply(&self, design: gearopt::input::Design) -> gearopt::Result<gearopt::input::Design> {
+        let Some(name) = &self.name else {
+            return Ok(design);
+        };
+        match design.load_cases.iter().find(|c| &c.name == name) {
+            Some(c) => design.for_load_case(c),
+            None => Err(gearopt::Error::invalid(
+                "--load-case",
+                format!("{name:?}"),
+                if design.load_cases.is_empty() {
+                    "a load case of the design (it has no [[load_case]] tables)".to_string()
+                } else {
+                    format!(
+                        "one of the design's load cases: {}",
+                        design
+                            .load_cases
+                            .iter()
+                            .map(|c| format!("{:?}", c.name))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                },
+            )),
+        }
+    }
+}

@@ -131,7 +131,7 @@ fn run_command(cli: Cli) -> Result<()> {
         Command::Phasing(a) => phasing::run(a),
         Command::Stiffness(a) => stiffness::run(a),
         Command::Te(a) => te::run(a),
-        Command::Simulate(a) => simulate::run(a),
+        Command::Simulate(a) => simulate::run(a, cli.quiet),
         Command::Sweep(a) => sweep::run(a, cli.quiet),
         Command::Decline(a) => sweep::run_decline(a, cli.quiet),
         Command::Bifurcation(a) => chaos::run_bifurcation(a, cli.quiet),

@@ -21,6 +21,8 @@ pub struct Args {
     #[command(flatten)]
     set: SetArgs,
     #[command(flatten)]
+    load_case: super::common::LoadCaseArg,
+    #[command(flatten)]
     speed: SpeedArgs,
     /// Stage-2 mesh phasing phi_2 in [0, 1) (cycles); default the design's `phi2`.
     #[arg(long, allow_negative_numbers = true)]
@@ -119,8 +121,10 @@ struct Out<'a> {
 }
 
 /// Run `gearopt simulate`.
-pub fn run(a: Args) -> Result<()> {
-    let design = design_or_builtin(a.design.as_deref(), &a.set)?;
+pub fn run(a: Args, quiet: bool) -> Result<()> {
+    let design = a
+        .load_case
+        .apply_noted(design_or_builtin(a.design.as_deref(), &a.set)?, quiet)?;
     let train = train_from_design(&design)?;
     let settings = a
         .orders

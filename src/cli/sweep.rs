@@ -36,6 +36,8 @@ pub struct Args {
     #[command(flatten)]
     set: SetArgs,
     #[command(flatten)]
+    load_case: super::common::LoadCaseArg,
+    #[command(flatten)]
     speed: SpeedRangeArgs,
     /// Phasing: one value or `A:B:STEP` for the speed x phi2 map; default the design's `phi2`.
     #[arg(long, allow_hyphen_values = true)]
@@ -350,7 +352,9 @@ struct PointOut<'a> {
 
 /// Run `gearopt sweep`.
 pub fn run(a: Args, quiet: bool) -> Result<()> {
-    let design = design_or_builtin(a.design.as_deref(), &a.set)?;
+    let design = a
+        .load_case
+        .apply_noted(design_or_builtin(a.design.as_deref(), &a.set)?, quiet)?;
     let train = train_from_design(&design)?;
     let settings = a
         .orders

@@ -100,6 +100,11 @@ pub struct Candidate {
     pub tolerance_loss_pct: f64,
     /// The decision sentence.
     pub decision: String,
+    /// Every load case's result (docs/advice.md section 1c) when the base
+    /// design has `[[load_case]]` tables; omitted otherwise (the one
+    /// full-load case is the candidate itself).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub load_cases: Vec<crate::design::check::LoadCaseResult>,
     /// Discretisation and convergence of the candidate's objective.
     pub objective: crate::design::check::ObjectiveSummary,
     /// ISO 6336 rating of both stages with the model's dynamic factor (base
@@ -578,6 +583,11 @@ impl<'a> Prepared<'a> {
             uncertainty_pp: check.uncertainty_pp,
             tolerance_loss_pct: check.tolerance_loss_pct,
             decision: check.decision.clone(),
+            load_cases: if check.load_cases.len() > 1 || !design.load_cases.is_empty() {
+                check.load_cases.clone()
+            } else {
+                Vec::new()
+            },
             objective: check.objective.clone(),
             rating: check.rating.clone(),
             sizing_loop,
