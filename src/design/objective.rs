@@ -549,22 +549,9 @@ impl BandObjective {
 
     /// The weight of the speed `omega1` (1 without speed weights).
     pub fn speed_weight(&self, omega1: f64) -> f64 {
-        let Some(w) = &self.speed_weights else {
-            return 1.0;
-        };
-        let k = w.partition_point(|p| p[0] <= omega1);
-        if k == 0 {
-            return 0.0;
-        }
-        let [x0, w0] = w[k - 1];
-        if omega1 == x0 {
-            return w0;
-        }
-        if k == w.len() {
-            return 0.0;
-        }
-        let [x1, w1] = w[k];
-        w0 + (omega1 - x0) / (x1 - x0) * (w1 - w0)
+        self.speed_weights
+            .as_ref()
+            .map_or(1.0, |w| crate::input::linear_zero_outside(w, omega1))
     }
 
     /// The same objective measuring `measure`: an order measure has the

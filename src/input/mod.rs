@@ -74,7 +74,9 @@ pub use numerics::{
     DEFAULT_TRANSIENT_TOL, MEASURE_PERIODS_RANGE, Numerics, STEPS_PER_PERIOD_RANGE,
     TRANSIENT_CAP_PERIODS_RANGE, TRANSIENT_PERIODS_RANGE, TRANSIENT_TOL_RANGE,
 };
-pub use operating::{InputTorque, Operating, TORQUE_CURVE_MAX_POINTS, TorqueCurve};
+pub use operating::{
+    InputTorque, Operating, TORQUE_CURVE_MAX_POINTS, TorqueCurve, linear_zero_outside,
+};
 pub use overrides::{DesignOverride, load_design_with, parse_design_with};
 pub use rating::RatingSpec;
 pub use shaft::ShaftSpec;

@@ -135,6 +135,25 @@ impl TorqueCurve {
     }
 }
 
+/// The piecewise-linear function through `points` (`[x, y]`, x strictly
+/// ascending) at `x`: linear between the points, exactly a point's `y` at
+/// its `x`, 0 outside them (speed weights: no time there).
+pub fn linear_zero_outside(points: &[[f64; 2]], x: f64) -> f64 {
+    let k = points.partition_point(|p| p[0] <= x);
+    if k == 0 {
+        return 0.0;
+    }
+    let [x0, y0] = points[k - 1];
+    if x == x0 {
+        return y0;
+    }
+    if k == points.len() {
+        return 0.0;
+    }
+    let [x1, y1] = points[k];
+    y0 + (x - x0) / (x1 - x0) * (y1 - y0)
+}
+
 /// Largest number of points of `torque_curve_nm`.
 pub const TORQUE_CURVE_MAX_POINTS: usize = 1000;
 
@@ -142,22 +161,9 @@ impl Operating {
     /// The speed weight at input speed `rpm` ([`Operating::speed_weights`]):
     /// linear between the points, 0 outside them; 1 without weights.
     pub fn speed_weight_at_rpm(&self, rpm: f64) -> f64 {
-        let Some(w) = &self.speed_weights else {
-            return 1.0;
-        };
-        let k = w.partition_point(|p| p[0] <= rpm);
-        if k == 0 {
-            return 0.0;
-        }
-        let [r0, w0] = w[k - 1];
-        if rpm == r0 {
-            return w0;
-        }
-        if k == w.len() {
-            return 0.0;
-        }
-        let [r1, w1] = w[k];
-        w0 + (rpm - r0) / (r1 - r0) * (w1 - w0)
+        self.speed_weights
+            .as_ref()
+            .map_or(1.0, |w| linear_zero_outside(w, rpm))
     }
 
     /// The input torque T1 at input speed `rpm` (N m on the input shaft):

@@ -1042,8 +1042,7 @@ const SECTIONS: &[(&str, &str)] = &[
     ),
     (
         "load_case",
-        "A load case (repeat the table for each; docs/model.md section 24): the design is \
-         judged over them, weighted; without any, one full-load drive case.",
+        "Load cases, one table each (docs/model.md section 24); default one full-load case.",
     ),
 ];
 

@@ -297,19 +297,17 @@ pub(super) fn check_cases(
     let adv = &design.advisor;
     let rule = train.phasing();
     let rule_matters = rule.matters(adv.threshold);
-    let reduction = pct(o.worst, o.best);
-    let (grid_dj, grid_dr) = joint.grid_change(&o);
-    let (stiff_dj, stiff_dr) = joint.stiffness_change(&o).unzip();
-    let uncertainty_pct = grid_dj + stiff_dj.unwrap_or(0.0);
-    let uncertainty_pp = grid_dr + stiff_dr.unwrap_or(0.0);
-    let sensitivity = joint.sensitivity(design, &o, rounded_phi, range);
-    let at_round = joint.tolerance_band[TOLERANCE_SAMPLES / 2];
-    let bar = adv
-        .spread_threshold_pct
-        .max(uncertainty_pp)
-        .max(sensitivity.worst_loss_pct);
-    let matters = reduction > bar;
-    let mounting_reduction = pct(o.worst, at_round);
+    let Judged {
+        reduction,
+        grid: (grid_dj, grid_dr),
+        stiffness: (stiff_dj, stiff_dr),
+        uncertainty_pct,
+        uncertainty_pp,
+        sensitivity,
+        at_round,
+        matters,
+        mounting_reduction,
+    } = joint.judge(design, &o, rounded_phi, range);
     let base = &runs[k_ref].report;
     let order = base
         .objective

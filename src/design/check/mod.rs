@@ -516,22 +516,19 @@ pub fn check_design_with(
     let mounting = mounting_of(design, train, o.best_x, res)?;
     let rounded_phi = mounting.phi2;
     let checks = resolution_checks(design, train, &grid.objective, &o, rounded_phi, progress)?;
-    let reduction = pct(o.worst, o.best);
-    let (grid_dj, grid_dr) = checks.grid_change(&o);
-    let (stiff_dj, stiff_dr) = checks.stiffness_change(&o).unzip();
-    let uncertainty_pct = grid_dj + stiff_dj.unwrap_or(0.0);
-    let uncertainty_pp = grid_dr + stiff_dr.unwrap_or(0.0);
-    let sensitivity = checks.sensitivity(design, &o, rounded_phi, range);
-    let at_round = checks.tolerance_band[TOLERANCE_SAMPLES / 2];
-
     // 4. The verdict and the decision.
+    let Judged {
+        reduction,
+        grid: (grid_dj, grid_dr),
+        stiffness: (stiff_dj, stiff_dr),
+        uncertainty_pct,
+        uncertainty_pp,
+        sensitivity,
+        at_round,
+        matters,
+        mounting_reduction,
+    } = checks.judge(design, &o, rounded_phi, range);
     let rule_matters = rule.matters(adv.threshold);
-    let bar = adv
-        .spread_threshold_pct
-        .max(uncertainty_pp)
-        .max(sensitivity.worst_loss_pct);
-    let matters = reduction > bar;
-    let mounting_reduction = pct(o.worst, at_round);
     let band_words = match band_rpm {
         Some([lo, hi]) => format!("{lo:.0}-{hi:.0} rpm"),
         None => format!("Omega1 {:.4}-{:.4}", band[0], band[1]),
@@ -685,7 +682,59 @@ struct ResolutionChecks {
     reachable_values: Vec<f64>,
 }
 
+/// The verdict's figures of an optimum from its resolution checks
+/// ([`ResolutionChecks::judge`]).
+struct Judged {
+    /// Reduction against the worst phasing, %.
+    reduction: f64,
+    /// Change of J (%) and of the reduction (pp) on the grid twice as dense.
+    grid: (f64, f64),
+    /// The same with the stiffness resolution doubled, when it was run.
+    stiffness: (Option<f64>, Option<f64>),
+    /// Uncertainty of J, %.
+    uncertainty_pct: f64,
+    /// Uncertainty of the reductions, pp.
+    uncertainty_pp: f64,
+    /// The loss within the mounting tolerance.
+    sensitivity: Sensitivity,
+    /// J at the rounded mounting.
+    at_round: f64,
+    /// The verdict: the reduction exceeds the threshold, the uncertainty
+    /// and the tolerance loss.
+    matters: bool,
+    /// Reduction against the worst phasing at the rounded mounting, %.
+    mounting_reduction: f64,
+}
+
 impl ResolutionChecks {
+    /// The verdict's figures of the optimum `o` (phasing range `range`)
+    /// whose drawn mounting is `rounded_phi` (docs/advice.md sections 4-5).
+    fn judge(&self, design: &Design, o: &PeriodicOptimum, rounded_phi: f64, range: f64) -> Judged {
+        let adv = &design.advisor;
+        let reduction = pct(o.worst, o.best);
+        let grid = self.grid_change(o);
+        let stiffness = self.stiffness_change(o).unzip();
+        let uncertainty_pct = grid.0 + stiffness.0.unwrap_or(0.0);
+        let uncertainty_pp = grid.1 + stiffness.1.unwrap_or(0.0);
+        let sensitivity = self.sensitivity(design, o, rounded_phi, range);
+        let at_round = self.tolerance_band[TOLERANCE_SAMPLES / 2];
+        let bar = adv
+            .spread_threshold_pct
+            .max(uncertainty_pp)
+            .max(sensitivity.worst_loss_pct);
+        Judged {
+            reduction,
+            grid,
+            stiffness,
+            uncertainty_pct,
+            uncertainty_pp,
+            sensitivity,
+            at_round,
+            matters: reduction > bar,
+            mounting_reduction: pct(o.worst, at_round),
+        }
+    }
+
     /// Change of J at the optimum (%) and of the reduction against the
     /// worst phasing (percentage points) on the grid twice as dense.
     fn grid_change(&self, o: &PeriodicOptimum) -> (f64, f64) {
