@@ -149,7 +149,7 @@ impl TorqueLoad {
     }
 
     /// Fits the tables of every rung that a torque from `t_min_nm` to
-    /// `t_max_nm` (N m) would be refitted at ([`TorqueLoad::law_at`]) and
+    /// `t_max_nm` (N m) would be refitted at (`TorqueLoad::law_at`) and
     /// that is not kept yet, together ([`shared_piece_ladder`]: each
     /// phase's contacts sorted once for every rung, the same tables as one
     /// by one), and keeps them. A train calls it once for its band, so the

@@ -155,6 +155,7 @@ pub struct TransientReport {
 
 /// Result of one simulation.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct Response {
     /// Stage-1 dimensionless mesh frequency.
     pub omega1: f64,

@@ -11,6 +11,7 @@ use crate::input::LoadCase;
 
 /// One load case's result in a check.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+#[non_exhaustive]
 pub struct LoadCaseResult {
     /// The case's name.
     pub name: String,

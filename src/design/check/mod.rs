@@ -235,6 +235,7 @@ pub struct NaturalFrequency {
 
 /// The answer of `gearopt check`.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+#[non_exhaustive]
 pub struct CheckReport {
     /// Design name.
     pub design: String,

@@ -8,7 +8,7 @@
 //! spread only (any mounting angle will do, unless the measurement says the
 //! rule is wrong) -> rank.
 //!
-//! Ranking ([`rank`]): the rating status first (sets that pass rank before
+//! Ranking (`rank.rs`): the rating status first (sets that pass rank before
 //! those not converged, not rated because their teeth separate, and
 //! failing); then `[advisor] rank_by`: `pareto` (default; Pareto layers of
 //! vibration and mass, lightest first within a layer), `vibration` or

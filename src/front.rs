@@ -1,0 +1,312 @@
+//! The library's front door: a checked design together with its train,
+//! and the main jobs as its methods, each returning the typed result that
+//! `gearopt ... --json` prints.
+//!
+//! ```
+//! use gearopt::{CheckOptions, Design, SimulateSpec};
+//!
+//! let design = Design::load("designs/spur-reducer.toml")?;
+//! let lighter = design.with("operating.input_torque_nm", "60.0")?; // as --set
+//! let check = lighter.check(&CheckOptions::default())?;
+//! println!("{}", check.decision);
+//! let point = design.simulate(&SimulateSpec { speed_rpm: Some(9000.0), ..Default::default() })?;
+//! println!("RMS of q1' = {}", point.rms.to_array()[3]);
+//! # assert!(point.rms.to_array()[3] > 0.0);
+//! # Ok::<(), gearopt::Error>(())
+//! ```
+//!
+//! A [`Design`] cannot be given a train that disagrees with it: the train
+//! is built from the checked design when the design is made, and every
+//! change ([`Design::with`], [`Design::load_case`]) makes a new design.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use crate::analysis::Response;
+use crate::design::check::CheckReport;
+use crate::error::{Error, Result};
+use crate::input::{DesignOverride, parse_design_with, read_design_text};
+use crate::model::GearTrain;
+use crate::model::build::{settings_from, train_from_design};
+use crate::plausibility::{Implausible, check_plausible};
+use crate::settings::SimSettings;
+
+/// A checked design and the train built from it.
+#[derive(Debug, Clone)]
+pub struct Design {
+    /// The checked design-file contents.
+    spec: crate::input::Design,
+    /// The text it was read from, its origin (for errors) and the
+    /// overrides applied so far, so that [`Design::with`] re-checks the
+    /// whole design.
+    source: Arc<(String, PathBuf)>,
+    overrides: Vec<DesignOverride>,
+    /// The train of `spec`.
+    train: GearTrain,
+    /// Values that are valid but unlikely (unit slips), as data.
+    warnings: Vec<Implausible>,
+}
+
+impl Design {
+    /// The design written in `text` (TOML, the design-file format of
+    /// docs/design-file.md), checked, with its train.
+    ///
+    /// ```
+    /// let text = std::fs::read_to_string("designs/paper-40-20.toml").unwrap();
+    /// let d = gearopt::Design::from_toml(&text)?;
+    /// assert_eq!(d.spec().teeth[1], 40);
+    /// let bad = gearopt::Design::from_toml(&text.replace("teeth = [", "teeth = [3, "));
+    /// assert!(bad.unwrap_err().to_string().contains("teeth"));
+    /// # Ok::<(), gearopt::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// What `gearopt check` reports for the same text: a parse error with
+    /// its line, a value out of range naming its key and the valid range.
+    pub fn from_toml(text: &str) -> Result<Design> {
+        Design::from_source(text.to_string(), PathBuf::from("<string>"), Vec::new())
+    }
+
+    /// The design file at `path` (a relative `duty_cycle_csv` is read from
+    /// its folder).
+    ///
+    /// ```
+    /// let d = gearopt::Design::load("designs/e-axle.toml")?;
+    /// assert!(d.warnings().is_empty());
+    /// # Ok::<(), gearopt::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// A file that cannot be read (naming its path), and as
+    /// [`Design::from_toml`].
+    pub fn load(path: impl AsRef<Path>) -> Result<Design> {
+        let path = path.as_ref();
+        let text = read_design_text(path)?;
+        Design::from_source(text, path.to_path_buf(), Vec::new())
+    }
+
+    fn from_source(
+        text: String,
+        origin: PathBuf,
+        overrides: Vec<DesignOverride>,
+    ) -> Result<Design> {
+        let spec = parse_design_with(&text, &origin, &overrides)?;
+        let train = train_from_design(&spec)?;
+        let warnings = check_plausible(&spec);
+        Ok(Design {
+            spec,
+            source: Arc::new((text, origin)),
+            overrides,
+            train,
+            warnings,
+        })
+    }
+
+    /// The design with `key` (dotted, e.g. `mesh.damping_ratio`) set to
+    /// `value` (a TOML value, e.g. `[0.05, 0.05]`), as `--set key=value`
+    /// does: the whole design checked again and its train rebuilt.
+    ///
+    /// ```
+    /// let d = gearopt::Design::load("designs/spur-reducer.toml")?;
+    /// let e = d.with("operating.input_torque_nm", "60.0")?;
+    /// assert_eq!(e.spec().load_cases.len(), 0);
+    /// let bad = d.with("mesh.damping_ratio", "[-1.0, 0.05]").unwrap_err();
+    /// assert!(bad.to_string().contains("mesh.damping_ratio[0]"));
+    /// # Ok::<(), gearopt::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// A malformed key or value, an unknown key, a value out of range.
+    pub fn with(&self, key: &str, value: &str) -> Result<Design> {
+        let mut overrides = self.overrides.clone();
+        overrides.push(DesignOverride::parse(&format!("{key}={value}"))?);
+        let (text, origin) = &*self.source;
+        Design::from_source(text.clone(), origin.clone(), overrides)
+    }
+
+    /// The design as it runs in its load case `name` (`[[load_case]]`,
+    /// docs/model.md section 24): that case's torque, band and flank.
+    ///
+    /// # Errors
+    /// No case of that name (the error lists the design's cases).
+    pub fn load_case(&self, name: &str) -> Result<Design> {
+        let case = self
+            .spec
+            .load_cases
+            .iter()
+            .find(|c| c.name == name)
+            .ok_or_else(|| {
+                Error::invalid(
+                    "load_case",
+                    format!("{name:?}"),
+                    format!(
+                        "one of the design's load cases: {}",
+                        self.spec
+                            .load_cases
+                            .iter()
+                            .map(|c| format!("{:?}", c.name))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })?;
+        let spec = self.spec.for_load_case(case)?;
+        let train = train_from_design(&spec)?;
+        Ok(Design {
+            warnings: check_plausible(&spec),
+            spec,
+            source: self.source.clone(),
+            overrides: self.overrides.clone(),
+            train,
+        })
+    }
+
+    /// The checked design-file contents.
+    pub fn spec(&self) -> &crate::input::Design {
+        &self.spec
+    }
+
+    /// The train built from it (dimensionless groups, stiffness, contact
+    /// law, physical scales).
+    pub fn train(&self) -> &GearTrain {
+        &self.train
+    }
+
+    /// Values that are valid but unlikely (`gearopt check` prints them as
+    /// warnings).
+    pub fn warnings(&self) -> &[Implausible] {
+        &self.warnings
+    }
+
+    /// The design's integration settings (`[numerics]`).
+    pub fn settings(&self) -> SimSettings {
+        settings_from(&self.spec.numerics)
+    }
+
+    /// Does phasing matter? The check of `gearopt check` (docs/advice.md),
+    /// over the design's load cases.
+    ///
+    /// ```
+    /// let d = gearopt::Design::load("tests/fixtures/load-cases.toml")?;
+    /// let r = d.check(&gearopt::CheckOptions::default())?;
+    /// assert_eq!(r.load_cases.len(), 2);
+    /// println!("{}", r.decision);
+    /// # Ok::<(), gearopt::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// A band the solver refuses, a diverging integration (with the
+    /// operating point).
+    pub fn check(&self, opts: &CheckOptions) -> Result<CheckReport> {
+        let _memo = crate::design::memo::MemoScope::start();
+        let settings = opts.settings.unwrap_or_else(|| self.settings());
+        let progress = |n: u64| {
+            if let Some(p) = &opts.progress {
+                p(n)
+            }
+        };
+        crate::design::check::check_design(&self.spec, &self.train, &settings, &progress)
+    }
+
+    /// One operating point (`gearopt simulate`): the steady-state measures
+    /// at `spec`'s speed and phasing.
+    ///
+    /// # Errors
+    /// A speed outside what the solver accepts, a diverging integration.
+    pub fn simulate(&self, spec: &SimulateSpec) -> Result<Response> {
+        let omega1 = match (spec.speed_rpm, spec.omega1, self.train.physical.as_ref()) {
+            (Some(_), Some(_), _) => {
+                return Err(Error::invalid(
+                    "SimulateSpec",
+                    "speed_rpm and omega1",
+                    "one of speed_rpm (physical designs) and omega1",
+                ));
+            }
+            (Some(rpm), None, Some(p)) => {
+                crate::error::check_positive("speed_rpm", rpm)?;
+                p.omega1_from_rpm(rpm)
+            }
+            (Some(rpm), None, None) => {
+                return Err(Error::invalid(
+                    "speed_rpm",
+                    rpm,
+                    "omega1 for a dimensionless design (it has no rpm)",
+                ));
+            }
+            (None, Some(w), _) => crate::error::check_positive("omega1", w)?,
+            (None, None, _) => {
+                let (band, _) = crate::design::check::band_of(&self.spec, &self.train)?;
+                0.5 * (band[0] + band[1])
+            }
+        };
+        let phi2 = spec.phi2.unwrap_or(self.spec.phi2);
+        if !(0.0..1.0).contains(&phi2) {
+            return Err(Error::invalid("phi2", phi2, "a number in [0, 1)"));
+        }
+        let mut settings = self.settings();
+        settings.orders = spec.orders;
+        crate::analysis::simulate(
+            &self.train,
+            omega1,
+            phi2,
+            &settings,
+            &self.spec.initial_state,
+            None,
+        )
+    }
+}
+
+/// A progress callback: called with the number of simulations just done.
+pub type ProgressFn = Arc<dyn Fn(u64) + Send + Sync>;
+
+/// Options of [`Design::check`] (a request: `Default` plus struct update).
+#[derive(Clone, Default)]
+pub struct CheckOptions {
+    /// Integration settings; `None`: the design's `[numerics]`.
+    pub settings: Option<SimSettings>,
+    /// Called as simulations finish (from worker threads).
+    pub progress: Option<ProgressFn>,
+}
+
+impl CheckOptions {
+    /// The options with the progress callback `f`.
+    pub fn with_progress(mut self, f: impl Fn(u64) + Send + Sync + 'static) -> Self {
+        self.progress = Some(Arc::new(f));
+        self
+    }
+}
+
+impl std::fmt::Debug for CheckOptions {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CheckOptions")
+            .field("settings", &self.settings)
+            .field("progress", &self.progress.is_some())
+            .finish()
+    }
+}
+
+/// What [`Design::simulate`] runs (a request: `Default` plus struct
+/// update).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulateSpec {
+    /// Input speed, rpm (physical designs); `None` with `omega1` `None`: the
+    /// middle of the band.
+    pub speed_rpm: Option<f64>,
+    /// Stage-1 dimensionless mesh frequency, instead of `speed_rpm`.
+    pub omega1: Option<f64>,
+    /// Phasing phi_2 in [0, 1); `None`: the design's `phi2`.
+    pub phi2: Option<f64>,
+    /// Mesh orders measured per stage (at most 12; 0 for none).
+    pub orders: u32,
+}
+
+impl Default for SimulateSpec {
+    fn default() -> Self {
+        SimulateSpec {
+            speed_rpm: None,
+            omega1: None,
+            phi2: None,
+            orders: 3,
+        }
+    }
+}
