@@ -130,26 +130,7 @@ impl Design {
     /// # Errors
     /// No case of that name (the error lists the design's cases).
     pub fn load_case(&self, name: &str) -> Result<Design> {
-        let case = self
-            .spec
-            .load_cases
-            .iter()
-            .find(|c| c.name == name)
-            .ok_or_else(|| {
-                Error::invalid(
-                    "load_case",
-                    format!("{name:?}"),
-                    format!(
-                        "one of the design's load cases: {}",
-                        self.spec
-                            .load_cases
-                            .iter()
-                            .map(|c| format!("{:?}", c.name))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                )
-            })?;
+        let case = self.spec.load_case_named("load_case", name)?;
         let spec = self.spec.for_load_case(case)?;
         let train = train_from_design(&spec)?;
         Ok(Design {

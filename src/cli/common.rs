@@ -419,25 +419,7 @@ impl LoadCaseArg {
         let Some(name) = &self.name else {
             return Ok(design);
         };
-        match design.load_cases.iter().find(|c| &c.name == name) {
-            Some(c) => design.for_load_case(c),
-            None => Err(gearopt::Error::invalid(
-                "--load-case",
-                format!("{name:?}"),
-                if design.load_cases.is_empty() {
-                    "a load case of the design (it has no [[load_case]] tables)".to_string()
-                } else {
-                    format!(
-                        "one of the design's load cases: {}",
-                        design
-                            .load_cases
-                            .iter()
-                            .map(|c| format!("{:?}", c.name))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )
-                },
-            )),
-        }
+        let case = design.load_case_named("--load-case", name)?.clone();
+        design.for_load_case(&case)
     }
 }

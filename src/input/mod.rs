@@ -413,6 +413,35 @@ impl Design {
         }
     }
 
+    /// The load case named `name` (`[[load_case]] name`).
+    ///
+    /// # Errors
+    /// No case of that name: an [`Error::Invalid`] for `field` (the flag or
+    /// argument that named it) listing the design's cases.
+    pub fn load_case_named(&self, field: &str, name: &str) -> Result<&LoadCase> {
+        self.load_cases
+            .iter()
+            .find(|c| c.name == name)
+            .ok_or_else(|| {
+                Error::invalid(
+                    field,
+                    format!("{name:?}"),
+                    if self.load_cases.is_empty() {
+                        "a load case of the design (it has no [[load_case]] tables)".to_string()
+                    } else {
+                        format!(
+                            "one of the design's load cases: {}",
+                            self.load_cases
+                                .iter()
+                                .map(|c| format!("{:?}", c.name))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )
+                    },
+                )
+            })
+    }
+
     /// The design as it runs in load case `case` (docs/model.md section
     /// 24): the case's band and torque magnitudes, no load cases of its
     /// own, and for a coast case every gear's drive and coast flank
