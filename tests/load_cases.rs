@@ -324,10 +324,12 @@ fn check_reports_every_case_and_the_weighted_combination() {
     let combined = r["search"]["optimum"]["at_zero"].as_f64().unwrap();
     let sum = share(drive) * j(drive) + share(coast) * j(coast);
     assert!((combined - sum).abs() <= 1e-12 * sum, "{combined} {sum}");
-    // Its best is no worse than the shares' sum at either case's optimum
-    // would allow: the combined J is searched, not one case's.
-    let best = r["search"]["optimum"]["best"].as_f64().unwrap();
-    assert!(best <= combined * (1.0 + 1e-12));
+    // And at the recommended mounting (the combination's own tolerance-band
+    // sum or its grid) it is the shares' sum of each case's value there.
+    let at = |c: &serde_json::Value| c["objective_at_mounting"].as_f64().unwrap();
+    let mounting = r["mounting_objective"].as_f64().unwrap();
+    let sum = share(drive) * at(drive) + share(coast) * at(coast);
+    assert!((mounting - sum).abs() <= 1e-12 * sum, "{mounting} {sum}");
     assert!(
         r["decision"]
             .as_str()
@@ -620,7 +622,23 @@ fn simulate_and_sweep_run_a_named_case() {
         "--speed-rpm",
         "6000:16000:2000",
     ]);
-    assert!(sweep.to_string().contains("6000"));
+    // Six independent points of the coast case: the one at 10,000 rpm is
+    // the coast case's simulation there.
+    let points = sweep["points"].as_array().unwrap();
+    assert_eq!(points.len(), 6);
+    let at = points
+        .iter()
+        .find(|p| p["speed_rpm"] == 10000.0)
+        .expect("a point at 10000 rpm");
+    let one = common::gearopt_json(&[
+        "simulate",
+        &path,
+        "--load-case",
+        "coast",
+        "--speed-rpm",
+        "10000",
+    ]);
+    assert_eq!(at["rms"], one["rms"]);
     let out = assert_cmd::Command::cargo_bin("gearopt")
         .unwrap()
         .args([

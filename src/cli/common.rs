@@ -392,17 +392,16 @@ impl LoadCaseArg {
         design: gearopt::input::Design,
         quiet: bool,
     ) -> gearopt::Result<gearopt::input::Design> {
-        let case = self
-            .name
-            .as_ref()
-            .and_then(|n| design.load_cases.iter().find(|c| &c.name == n).cloned());
-        let out = self.apply(design)?;
-        if let (Some(c), false) = (case, quiet) {
+        let Some(name) = &self.name else {
+            return Ok(design);
+        };
+        let case = design.load_case_named("--load-case", name)?.clone();
+        if !quiet {
             super::output::errln!(
                 "gearopt: load case {:?} ({}){}",
-                c.name,
-                c.torque_words(),
-                if c.coast {
+                case.name,
+                case.torque_words(),
+                if case.coast {
                     ": the coast flank carries the load; states, forces and contact fractions are \
                      those of the mirrored flanks (docs/model.md section 24): magnitudes as on \
                      the coast flank, signs flipped, back-side contact = the drive flank"
@@ -411,15 +410,6 @@ impl LoadCaseArg {
                 }
             );
         }
-        Ok(out)
-    }
-
-    /// `design` as it runs in the named case (unchanged without one).
-    pub fn apply(&self, design: gearopt::input::Design) -> gearopt::Result<gearopt::input::Design> {
-        let Some(name) = &self.name else {
-            return Ok(design);
-        };
-        let case = design.load_case_named("--load-case", name)?.clone();
         design.for_load_case(&case)
     }
 }

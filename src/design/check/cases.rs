@@ -271,6 +271,8 @@ pub(super) fn check_cases(
             if acc.is_empty() {
                 acc = vec![0.0; v.len()];
             }
+            // The same phasings in every case (the same teeth and tolerance).
+            assert_eq!(acc.len(), v.len(), "resolution checks of unequal length");
             for (a, x) in acc.iter_mut().zip(v) {
                 *a += share * x;
             }
