@@ -45,4 +45,8 @@ pub mod solve;
 pub mod stiffness;
 
 pub use error::{Error, Result};
-pub use front::{CheckOptions, Design, ProgressFn, SimulateSpec};
+pub use front::{
+    CheckOptions, Design, ProgressFn, RecommendReport, RecommendSpec, ReportSpec, Review,
+    ReviewOutcome, ReviewSpec, SimulateSpec, StiffnessReport, SweepReport, SweepSpec,
+    WrittenReport, range, recommend,
+};

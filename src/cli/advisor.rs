@@ -14,7 +14,6 @@ use gearopt::design::enumerate::{
 use gearopt::design::recommend::{Prepared, RecommendSettings};
 use gearopt::input::{BUILTIN_E_AXLE, parse_design_with};
 use gearopt::report::recommendation::{ReportMeta, recommendation_report};
-use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 /// Enumeration flags shared by `enumerate` and `recommend`.
@@ -126,18 +125,13 @@ impl EnumFilters {
 
     /// The filters in words, for reports, with the target `ratio`.
     pub fn words(&self, ratio: &str) -> String {
-        format!(
-            "ratio {} +/- {} (relative), teeth {}, stage ratios {}, undercut {}, contact ratio >= {}",
+        gearopt::front::filters_words(
             ratio,
-            self.tolerance,
-            self.teeth.replace(':', ".."),
-            self.stage_ratio.replace(':', ".."),
-            if self.allow_undercut {
-                "allowed"
-            } else {
-                "cured by profile shift"
-            },
-            self.min_contact_ratio
+            &self.tolerance,
+            &self.teeth,
+            &self.stage_ratio,
+            self.allow_undercut,
+            self.min_contact_ratio,
         )
     }
 }
@@ -337,19 +331,6 @@ pub struct RecommendArgs {
     shard: super::shard::ShardArgs,
 }
 
-#[derive(Serialize)]
-struct Out<'a> {
-    base_design: &'a str,
-    enumerated: usize,
-    sized: usize,
-    feasible: usize,
-    dropped: usize,
-    selections: &'a [gearopt::design::recommend::Selection],
-    candidates: &'a [gearopt::design::recommend::Candidate],
-    /// Analysed sets dropped for an unbounded response (`teeth`, `reason`).
-    unbounded: &'a [gearopt::design::recommend::Dropped],
-}
-
 /// The base design of `recommend` and `study`: the file (with the `--set`
 /// overrides) or the built-in e-axle, checked for plausibility
 /// strictly unless `allow_implausible`.
@@ -494,16 +475,7 @@ pub fn run_recommend(a: RecommendArgs, quiet: bool) -> Result<()> {
         );
     }
     if a.json.on {
-        let out = Out {
-            base_design: &base.name,
-            enumerated: rec.enumerated,
-            sized: rec.sized,
-            feasible: rec.feasible,
-            dropped: rec.dropped_count,
-            selections: &rec.selections,
-            candidates: &rec.candidates,
-            unbounded: &rec.unbounded,
-        };
+        let out = gearopt::RecommendReport::new(&base.name, rec);
         out!("{}", json(&out)?)?;
         return Ok(());
     }

@@ -4,8 +4,7 @@ use super::common::{NumericsArgs, spinner};
 use super::output::errln;
 use super::{design_or_builtin, input_error, write_file};
 use anyhow::Result;
-use gearopt::model::build::{settings_from, train_from_design};
-use gearopt::report::review::{design_review_with_check, unbounded_review};
+use gearopt::model::build::settings_from;
 use std::path::{Path, PathBuf};
 
 /// Flags of `gearopt report`.
@@ -78,88 +77,40 @@ pub fn split_md(out: &Path) -> Result<(PathBuf, String)> {
     Ok((dir, stem))
 }
 
-/// What a report rests on, as its JSON names it: `"check"` (as `gearopt
-/// check --json`), or `"decision"` and `"unbounded"` when the band holds
-/// an unbounded response.
-#[derive(serde::Serialize)]
-#[serde(untagged)]
-enum Outcome {
-    /// The check of the design.
-    Check {
-        /// As `gearopt check --json`.
-        check: Box<gearopt::design::check::CheckReport>,
-    },
-    /// The band holds an unbounded response.
-    Unbounded {
-        /// The decision.
-        decision: String,
-        /// The divergence and its confirmation.
-        unbounded: gearopt::error::Unbounded,
-    },
-}
-
 /// Run `gearopt report`.
 pub fn run(a: Args, quiet: bool) -> Result<()> {
     // Evaluations asked for twice in the run are integrated once.
     let _memo = gearopt::design::memo::MemoScope::start();
     let (dir, stem) = split_md(&a.out)?;
-    let design = design_or_builtin(a.design.as_deref(), &a.set)?;
-    let train = train_from_design(&design)?;
-    let settings = a.numerics.apply(settings_from(&design.numerics));
+    let design = gearopt::Design::from_spec(design_or_builtin(a.design.as_deref(), &a.set)?)?;
+    let settings = a.numerics.apply(settings_from(&design.spec().numerics));
     let threads = super::budget::threads();
-    let work = gearopt::design::check::check_work(&design, &train, &settings, threads)?;
+    let work =
+        gearopt::design::check::check_work(design.spec(), design.train(), &settings, threads)?;
     a.budget
-        .check(&work, &format!("report of {}", design.name), threads)?;
+        .check(&work, &format!("report of {}", design.spec().name), threads)?;
     out_md(&a.out, &dir)?;
     let pb = spinner(quiet, "report: phasing check and figures");
-    let run = design_review_with_check(&design, &train, &settings, &command_line(), &stem, &|n| {
-        pb.inc(n)
+    let bar = pb.clone();
+    let review = design.review(&gearopt::ReviewSpec {
+        stem,
+        command: Some(command_line()),
+        settings: Some(settings),
+        progress: Some(std::sync::Arc::new(move |n| bar.inc(n))),
     });
     pb.finish_and_clear();
-    let (files, check) = match run {
-        Ok((files, check)) => (
-            files,
-            Outcome::Check {
-                check: Box::new(check),
-            },
-        ),
-        // A divergence that a finer step repeats is the design's finding.
-        Err(e) => match gearopt::error::Unbounded::from_error(&e) {
-            Some(u) => (
-                unbounded_review(&design, &train, &settings, &u, &command_line(), &stem)?,
-                Outcome::Unbounded {
-                    decision: u.decision(),
-                    unbounded: u,
-                },
-            ),
-            None => return Err(e.into()),
-        },
-    };
+    let review = review?;
     // Figures first, the Markdown last.
-    for f in &files {
+    for f in &review.files {
         write_file(&dir.join(&f.name), &f.text)?;
     }
+    let figures = review.files.len() - 1;
+    let written = review.written(a.out.display().to_string());
     if a.json.on {
-        #[derive(serde::Serialize)]
-        struct Out<'a> {
-            report: String,
-            files: Vec<&'a str>,
-            #[serde(flatten)]
-            outcome: &'a Outcome,
-        }
-        let out = Out {
-            report: a.out.display().to_string(),
-            files: files.iter().map(|f| f.name.as_str()).collect(),
-            outcome: &check,
-        };
-        super::output::out!("{}", super::output::json(&out)?)?;
+        super::output::out!("{}", super::output::json(&written)?)?;
     }
     if !quiet {
-        errln!(
-            "gearopt: wrote {} and {} figures",
-            a.out.display(),
-            files.len() - 1
-        );
+        errln!("gearopt: wrote {} and {} figures", a.out.display(), figures);
     }
     Ok(())
 }

@@ -94,7 +94,7 @@ pub struct DeclineArgs {
 const POINT_BYTES: u64 = std::mem::size_of::<SweepPoint>() as u64;
 const CSV_POINT_BYTES: u64 = 400;
 /// The reference of a point in the JSON list (`--json`).
-const POINT_OUT_BYTES: u64 = std::mem::size_of::<PointOut>() as u64;
+const POINT_OUT_BYTES: u64 = std::mem::size_of::<gearopt::front::SweepRow>() as u64;
 const TABLE_POINT_BYTES: u64 = 140;
 const JSON_POINT_BYTES: u64 = 1500;
 /// One order of one stage: its JSON object, its four CSV cells.
@@ -196,158 +196,6 @@ fn rpm_cell(train: &GearTrain, omega1: f64) -> String {
     speed_rpm(train, omega1)
         .map(|v| v.to_string())
         .unwrap_or_default()
-}
-
-/// The columns of the sweep CSV after the dimensionless ones: for a
-/// physical design the kinematic DTE (RMS about the mean, um), the dynamic
-/// mesh force (RMS about the mean, N) and the dynamic factor of each stage;
-/// then, per stage and measured order, its amplitudes (um, dB re 1 um, N,
-/// dB re 1 N; dimensionless `b_n` and `k_m b_n` for a dimensionless design).
-fn extra_columns(physical: bool, orders: u32) -> Vec<String> {
-    let mut c: Vec<String> = Vec::new();
-    if physical {
-        for s in 1..=2 {
-            c.push(format!("dte{s}_rms_um"));
-        }
-        for s in 1..=2 {
-            c.push(format!("dynamic_mesh_force{s}_rms_n"));
-        }
-        for s in 1..=2 {
-            c.push(format!("dynamic_factor{s}"));
-        }
-    }
-    for s in 1..=2 {
-        for h in 1..=orders {
-            if physical {
-                c.push(format!("stage{s}_order{h}_dte_um"));
-                c.push(format!("stage{s}_order{h}_dte_db_re_1um"));
-                c.push(format!("stage{s}_order{h}_force_n"));
-                c.push(format!("stage{s}_order{h}_force_db_re_1n"));
-            } else {
-                c.push(format!("stage{s}_order{h}_dte_bn"));
-                c.push(format!("stage{s}_order{h}_force_kmbn"));
-            }
-        }
-    }
-    c
-}
-
-/// The cells of [`extra_columns`] of one point (empty cells where a point
-/// lacks an order).
-fn extra_cells(train: &GearTrain, p: &SweepPoint, orders: u32) -> Vec<String> {
-    let mut c: Vec<String> = Vec::new();
-    let physical = train.physical.as_ref();
-    if let Some(ph) = physical {
-        // The static forces at this speed's torque (a torque curve's point
-        // carries it; they are proportional to the torque).
-        let design = ph.static_mesh_forces_n();
-        let fs = match p.input_torque_nm {
-            Some(t) => design.map(|f| f * t / ph.inputs.input_torque_nm),
-            None => design,
-        };
-        for s in 0..2 {
-            c.push((p.dte_std_dev[s] * ph.b_n_m * 1e6).to_string());
-        }
-        for s in 0..2 {
-            c.push(ph.mesh_force_n(s, p.mesh_force_std_dev[s]).to_string());
-        }
-        for (s, f) in fs.iter().enumerate() {
-            c.push((ph.mesh_force_n(s, p.mesh_force_max[s]) / f).to_string());
-        }
-    }
-    let cell = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
-    for s in 1..=2u8 {
-        for h in 1..=orders {
-            let o = p.orders.iter().find(|o| o.stage == s && o.order == h);
-            if physical.is_some() {
-                c.push(cell(o.and_then(|o| o.dte_um)));
-                c.push(cell(o.and_then(|o| o.dte_db)));
-                c.push(cell(o.and_then(|o| o.force_n)));
-                c.push(cell(o.and_then(|o| o.force_db)));
-            } else {
-                c.push(cell(o.map(|o| o.dte)));
-                c.push(cell(o.map(|o| o.force)));
-            }
-        }
-    }
-    c
-}
-
-/// Write the sweep CSV (one row per point) to `w`. A point whose response
-/// grows without bound has the period label `unbounded` and empty cells
-/// for what has no value there.
-fn sweep_csv(
-    w: &mut dyn std::io::Write,
-    train: &GearTrain,
-    points: &[MapPoint],
-    orders: u32,
-) -> std::io::Result<()> {
-    let extra = extra_columns(train.physical.is_some(), orders);
-    let tail = if extra.is_empty() {
-        String::new()
-    } else {
-        format!(",{}", extra.join(","))
-    };
-    writeln!(
-        w,
-        "omega1,speed_rpm,phi2,direction,rms_q1,rms_q2,rms_q3,rms_dq1,rms_dq2,rms_dq3,period,\
-         separation1,separation2,backside1,backside2,transient_periods,converged{tail}"
-    )?;
-    let empty_tail = ",".repeat(extra.len());
-    for m in points {
-        let p = match m {
-            MapPoint::Bounded(p) => p,
-            MapPoint::Unbounded(u) => {
-                writeln!(
-                    w,
-                    "{},{},{},{},,,,,,,unbounded,,,,,,{empty_tail}",
-                    u.finding.omega1,
-                    rpm_cell(train, u.finding.omega1),
-                    u.finding.phi2,
-                    direction_name(u.direction)
-                )?;
-                continue;
-            }
-        };
-        let r = p.rms.to_array();
-        let cells = extra_cells(train, p, orders);
-        let tail = if cells.is_empty() {
-            String::new()
-        } else {
-            format!(",{}", cells.join(","))
-        };
-        writeln!(
-            w,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}{tail}",
-            p.omega1,
-            rpm_cell(train, p.omega1),
-            p.phi2,
-            direction_name(p.direction),
-            r[0],
-            r[1],
-            r[2],
-            r[3],
-            r[4],
-            r[5],
-            p.period,
-            p.separation_fraction[0],
-            p.separation_fraction[1],
-            p.backside_fraction[0],
-            p.backside_fraction[1],
-            p.transient_periods,
-            p.converged
-        )?;
-    }
-    Ok(())
-}
-
-/// A sweep point as printed: the point and its input speed.
-#[derive(Serialize)]
-struct PointOut<'a> {
-    #[serde(flatten)]
-    point: &'a SweepPoint,
-    /// Input speed (rpm) of a physical design, else null.
-    speed_rpm: Option<f64>,
 }
 
 /// Run `gearopt sweep`.
@@ -463,23 +311,12 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         }
     };
     pb.finish_and_clear();
-    let points: Vec<SweepPoint> = all
-        .iter()
-        .filter_map(|m| match m {
-            MapPoint::Bounded(p) => Some(p.clone()),
-            MapPoint::Unbounded(_) => None,
-        })
-        .collect();
-    let unbounded: Vec<&UnboundedPoint> = all
-        .iter()
-        .filter_map(|m| match m {
-            MapPoint::Unbounded(u) => Some(u),
-            MapPoint::Bounded(_) => None,
-        })
-        .collect();
-    write_output_with(&a.out.join("sweep.csv"), |w| {
-        Ok(sweep_csv(w, &train, &all, settings.orders))
-    })?;
+    let report = gearopt::SweepReport::new(&design.name, &train, all, settings.orders);
+    write_output_with(
+        &a.out.join("sweep.csv"),
+        |w| Ok(report.write_csv(&train, w)),
+    )?;
+    let points: Vec<SweepPoint> = report.points.iter().map(|r| r.point.clone()).collect();
     super::plots::sweep_plots(
         &a.out,
         &design.name,
@@ -487,30 +324,12 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         &omegas,
         &phis,
         &points,
-        unbounded.len(),
+        report.unbounded.len(),
     )?;
     if a.json.on {
-        #[derive(Serialize)]
-        struct Out<'a> {
-            design: &'a str,
-            points: Vec<PointOut<'a>>,
-            /// The points whose response grows without bound (not in
-            /// `points`; on a continuation line, its last point).
-            unbounded: &'a [&'a UnboundedPoint],
-        }
-        let points = points
-            .iter()
-            .map(|p| PointOut {
-                point: p,
-                speed_rpm: speed_rpm(&train, p.omega1),
-            })
-            .collect();
-        return print_json(&Out {
-            design: &design.name,
-            points,
-            unbounded: &unbounded,
-        });
+        return print_json(&report);
     }
+    let (all, unbounded) = (&report.all, &report.unbounded);
     let physical = train.physical.is_some();
     let unbounded_text = if unbounded.is_empty() {
         String::new()
@@ -547,7 +366,7 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         "q3'",
         "period"
     )?;
-    for m in &all {
+    for m in all {
         let rpm = speed_rpm(&train, m.omega1())
             .map(|v| format!(" {:>9}", num(v)))
             .unwrap_or_default();
@@ -612,7 +431,7 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         )?;
     }
     if mode == Sweep::Both {
-        print_hysteresis(&train, &phis, &points, &unbounded)?;
+        print_hysteresis(&train, &phis, &points, unbounded)?;
     }
     Ok(())
 }
@@ -657,7 +476,7 @@ fn print_hysteresis(
     train: &GearTrain,
     phis: &[f64],
     points: &[SweepPoint],
-    unbounded: &[&UnboundedPoint],
+    unbounded: &[UnboundedPoint],
 ) -> Result<()> {
     const JUMP_PCT: f64 = 1.0;
     let speed = |w: f64| match speed_rpm(train, w) {

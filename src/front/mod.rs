@@ -19,6 +19,19 @@
 //! is built from the checked design when the design is made, and every
 //! change ([`Design::with`], [`Design::load_case`]) makes a new design.
 
+mod jobs;
+mod recommend;
+mod sweep;
+
+pub use jobs::{
+    ReportSpec, Review, ReviewOutcome, ReviewSpec, StageStiffness, StiffnessRange, StiffnessReport,
+    WrittenReport,
+};
+pub use recommend::{RecommendReport, RecommendSpec, filters_words, recommend};
+pub use sweep::{
+    Column, ColumnValues, MAX_RANGE_VALUES, SweepReport, SweepRow, SweepSpec, range, speed_rpm,
+};
+
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -39,7 +52,7 @@ pub struct Design {
     /// The text it was read from, its origin (for errors) and the
     /// overrides applied so far, so that [`Design::with`] re-checks the
     /// whole design.
-    source: Arc<(String, PathBuf)>,
+    source: Option<Arc<(String, PathBuf)>>,
     overrides: Vec<DesignOverride>,
     /// The train of `spec`.
     train: GearTrain,
@@ -85,6 +98,29 @@ impl Design {
         Design::from_source(text, path.to_path_buf(), Vec::new())
     }
 
+    /// The design of an already checked design-file contents `spec` (as
+    /// [`crate::input::parse_design`] returns them) with its train. Such a
+    /// design has no text to apply [`Design::with`] to.
+    ///
+    /// # Errors
+    /// A train that cannot be built from `spec` (a geometry the stiffness
+    /// model refuses).
+    pub fn from_spec(spec: crate::input::Design) -> Result<Design> {
+        let train = train_from_design(&spec)?;
+        Ok(Design {
+            warnings: check_plausible(&spec),
+            spec,
+            source: None,
+            overrides: Vec::new(),
+            train,
+        })
+    }
+
+    /// A built-in design (`text`, named `origin` in errors).
+    pub(crate) fn from_builtin(text: &str, origin: &str) -> Result<Design> {
+        Design::from_source(text.to_string(), PathBuf::from(origin), Vec::new())
+    }
+
     fn from_source(
         text: String,
         origin: PathBuf,
@@ -95,7 +131,7 @@ impl Design {
         let warnings = check_plausible(&spec);
         Ok(Design {
             spec,
-            source: Arc::new((text, origin)),
+            source: Some(Arc::new((text, origin))),
             overrides,
             train,
             warnings,
@@ -120,7 +156,15 @@ impl Design {
     pub fn with(&self, key: &str, value: &str) -> Result<Design> {
         let mut overrides = self.overrides.clone();
         overrides.push(DesignOverride::parse(&format!("{key}={value}"))?);
-        let (text, origin) = &*self.source;
+        let Some(source) = &self.source else {
+            return Err(Error::invalid(
+                "with",
+                key,
+                "a design made from its text (Design::from_toml or Design::load); \
+                 this one was made by Design::from_spec",
+            ));
+        };
+        let (text, origin) = &**source;
         Design::from_source(text.clone(), origin.clone(), overrides)
     }
 
