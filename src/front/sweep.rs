@@ -24,7 +24,8 @@ pub struct SweepSpec {
     /// Continuation (`--direction`); `None`: every point starts from the
     /// design's initial state.
     pub direction: Option<Sweep>,
-    /// Mesh orders measured per stage (`--orders`, at most 12); `None`: 3.
+    /// Mesh orders measured per stage (`--orders`, at most 12); `None`:
+    /// those of `settings` when given, else 3 (the command's default).
     pub orders: Option<u32>,
     /// Integration settings; `None`: the design's `[numerics]`.
     pub settings: Option<SimSettings>,
@@ -161,10 +162,16 @@ impl Design {
         if let Some(p) = phis.iter().find(|p| !(0.0..1.0).contains(*p)) {
             return Err(Error::invalid("phi2", p, "values in [0, 1)"));
         }
-        let mut settings = spec.settings.unwrap_or_else(|| self.settings());
-        if let Some(n) = spec.orders {
-            settings.orders = n;
-        }
+        let settings = match spec.settings {
+            Some(s) => SimSettings {
+                orders: spec.orders.unwrap_or(s.orders),
+                ..s
+            },
+            None => SimSettings {
+                orders: spec.orders.unwrap_or(3),
+                ..self.settings()
+            },
+        };
         let progress = |n: u64| {
             if let Some(p) = &spec.progress {
                 p(n)
