@@ -190,6 +190,14 @@ class Design:
         the load cases. Seconds to minutes (docs/advice.md)."""
         return Result(self._d.check())
 
+    def check_work(self) -> Result:
+        """The estimated work of :meth:`check` before it runs (as ``gearopt
+        check --dry-run --json``): ``simulations``, RK4 ``steps`` (expected)
+        and ``steps_max``, ``memory_bytes``, and ``seconds`` /
+        ``seconds_max`` on this machine's threads. Call it before a check
+        that may be long; the library itself refuses nothing."""
+        return Result(self._d.check_work())
+
     def simulate(
         self,
         speed_rpm: Optional[float] = None,

@@ -160,6 +160,21 @@ impl PyDesign {
         to_py(py, &r)
     }
 
+    /// `gearopt check --dry-run --json`'s estimate: simulations, RK4 steps
+    /// (expected, at most), memory and output bytes, and `seconds` and
+    /// `seconds_max` (wall time on this machine's threads for the expected
+    /// and the largest step count, every step on the scalar path).
+    fn check_work<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let w = py
+            .detach(|| self.inner.check_work(&gearopt::CheckOptions::default()))
+            .map_err(py_err)?;
+        let out = to_py(py, &w)?;
+        let threads = rayon::current_num_threads();
+        out.set_item("seconds", w.seconds(threads))?;
+        out.set_item("seconds_max", w.seconds_max(threads))?;
+        Ok(out)
+    }
+
     /// `gearopt simulate --json`, without the time series.
     #[pyo3(signature = (speed_rpm=None, omega1=None, phi2=None, orders=3))]
     fn simulate<'py>(

@@ -117,6 +117,14 @@ def test_check_equals_cli_check_json():
     assert ours.decision == theirs["decision"] and len(ours.load_cases) == 2
 
 
+def test_check_work_is_the_dry_run():
+    ours = gearopt.Design.load(CASES).check_work()
+    theirs = cli_json("check", CASES, "--dry-run")
+    for k in ("simulations", "steps", "steps_max", "memory_bytes", "seconds", "seconds_max"):
+        assert ours[k] == theirs[k], k
+    assert ours.seconds > 0 and ours.seconds <= ours.seconds_max
+
+
 def test_sweep_columns_equal_the_cli_csv(tmp_path):
     d = gearopt.Design.load(SPUR)
     s = d.sweep(speed_rpm=(2000, 12000, 2500), phi2=[0.0, 0.25], direction="both")

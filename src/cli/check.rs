@@ -5,8 +5,8 @@ use super::design_or_builtin;
 use super::output::{errln, json, num, out, outln};
 use anyhow::Result;
 use gearopt::analysis::response::rk4_steps_taken;
-use gearopt::design::check::{CheckReport, check_design};
-use gearopt::model::build::{settings_from, train_from_design};
+use gearopt::design::check::CheckReport;
+use gearopt::model::build::settings_from;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -31,11 +31,11 @@ pub struct Args {
 pub fn run(a: Args, quiet: bool) -> Result<()> {
     // Evaluations asked for twice in the run are integrated once.
     let _memo = gearopt::design::memo::MemoScope::start();
-    let design = design_or_builtin(a.design.as_deref(), &a.set)?;
-    let train = train_from_design(&design)?;
+    let front = gearopt::Design::from_spec(design_or_builtin(a.design.as_deref(), &a.set)?)?;
+    let (design, train) = (front.spec(), front.train());
     let settings = a.numerics.apply(settings_from(&design.numerics));
     let threads = super::budget::threads();
-    let work = gearopt::design::check::check_work(&design, &train, &settings, threads)?;
+    let work = gearopt::design::check::check_work(design, train, &settings, threads)?;
     if a.dry_run.on {
         return super::budget::print_dry_run("check", &work, &a.budget, a.json.on);
     }
@@ -44,31 +44,32 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
     let pb = spinner(quiet, "check: speed grid, phasing search, checks");
     let start = std::time::Instant::now();
     let steps0 = rk4_steps_taken();
-    let sims = AtomicU64::new(0);
+    let sims = std::sync::Arc::new(AtomicU64::new(0));
     // The jump speeds of the periodic response over the band (as drawn)
     // run beside the check: the branch is one sequential continuation, and
     // the check leaves a core idle in its sequential phases (Brent's steps).
     // A single speed has no run-up or run-down, hence no jumps.
     let single_speed =
-        gearopt::design::check::band_of(&design, &train).is_ok_and(|(b, _)| b[0] == b[1]);
+        gearopt::design::check::band_of(design, train).is_ok_and(|(b, _)| b[0] == b[1]);
     let (r, branch) = gearopt::analysis::lanes::join_jobs(
         || {
-            check_design(&design, &train, &settings, &|n| {
-                sims.fetch_add(n, Ordering::Relaxed);
-                pb.inc(n)
+            let (sims, pb) = (sims.clone(), pb.clone());
+            front.check(&gearopt::CheckOptions {
+                settings: Some(settings),
+                progress: Some(std::sync::Arc::new(move |n| {
+                    sims.fetch_add(n, Ordering::Relaxed);
+                    pb.inc(n)
+                })),
             })
         },
-        || {
-            (!single_speed)
-                .then(|| gearopt::report::orbits::band_branch(&design, &train, &settings))
-        },
+        || (!single_speed).then(|| gearopt::report::orbits::band_branch(design, train, &settings)),
     );
     pb.finish_and_clear();
     let r = match r {
         Ok(r) => r,
         // A divergence that a finer step repeats is the design's finding.
         Err(e) => match gearopt::error::Unbounded::from_error(&e) {
-            Some(u) => return print_unbounded(&design, &train, &u, a.json.on),
+            Some(u) => return print_unbounded(design, train, &u, a.json.on),
             None => return Err(e.into()),
         },
     };

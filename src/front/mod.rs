@@ -233,6 +233,30 @@ impl Design {
         crate::design::check::check_design(&self.spec, &self.train, &settings, &progress)
     }
 
+    /// The estimated work of [`Design::check`] with `opts` before it runs
+    /// (`gearopt check --dry-run`): simulations, RK4 steps (expected and at
+    /// most), memory; [`crate::analysis::budget::Work::seconds`] turns
+    /// steps into seconds on this machine's threads.
+    ///
+    /// ```
+    /// let d = gearopt::Design::load("designs/spur-reducer.toml")?;
+    /// let w = d.check_work(&gearopt::CheckOptions::default())?;
+    /// assert!(w.simulations > 100 && w.steps <= w.steps_max);
+    /// # Ok::<(), gearopt::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// A band or settings the solver refuses.
+    pub fn check_work(&self, opts: &CheckOptions) -> Result<crate::analysis::budget::Work> {
+        let settings = opts.settings.unwrap_or_else(|| self.settings());
+        crate::design::check::check_work(
+            &self.spec,
+            &self.train,
+            &settings,
+            rayon::current_num_threads(),
+        )
+    }
+
     /// One operating point (`gearopt simulate`): the steady-state measures
     /// at `spec`'s speed and phasing.
     ///
