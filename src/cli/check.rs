@@ -175,7 +175,7 @@ pub fn run(a: Args, quiet: bool) -> Result<()> {
         None => outln!("    not applicable: {SINGLE_SPEED_JUMPS}")?,
         Some(Ok(b)) => {
             for line in gearopt::report::orbits::jump_sentences(b, &|w| {
-                gearopt::report::orbits::speed_text(&train, w)
+                gearopt::report::orbits::speed_text(train, w)
             }) {
                 outln!("    {line}")?;
             }
