@@ -34,7 +34,7 @@ pub mod geometry;
 pub mod input;
 pub mod model;
 pub mod orbits;
-pub mod par;
+pub(crate) mod par;
 pub mod phasing;
 pub mod plausibility;
 pub mod rating;

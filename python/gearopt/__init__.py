@@ -27,7 +27,7 @@ are explained in the repository's docs/model.md and docs/advice.md.
 from __future__ import annotations
 
 import os
-from typing import Any, Iterable, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Iterable, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -43,6 +43,10 @@ __all__ = [
     "recommend",
     "__version__",
 ]
+
+#: A progress callback: called with the number of simulations just
+#: finished, from worker threads (e.g. ``tqdm(total=d.check_work().simulations).update``).
+Progress = Optional[Callable[[int], Any]]
 
 #: A set of values: one number, a sequence or array of them, or a tuple
 #: ``(start, stop, step)`` read as the CLI's ``A:B:STEP`` (stop included).
@@ -182,13 +186,22 @@ class Design:
     def __repr__(self) -> str:
         return f"gearopt.Design({self.name!r})"
 
-    def check(self) -> Result:
+    def check(self, *, progress: Progress = None) -> Result:
         """Does phasing matter, and where to mount? As ``gearopt check --json``
         (but ``jumps``): ``decision``, ``matters``, ``optimal_phi2``,
         ``mounting_angle_deg``, ``reduction_vs_worst_pct`` with
         ``uncertainty_pp``, the objective's grid, loads, rating, resonances,
-        the load cases. Seconds to minutes (docs/advice.md)."""
-        return Result(self._d.check())
+        the load cases. Seconds to minutes (docs/advice.md);
+        :meth:`check_work` estimates it first."""
+        return Result(self._d.check(progress))
+
+    def phi2_of_mounting(self, mounting_angle_deg: float) -> float:
+        """The phasing phi_2 (cycles of the stage-2 mesh, in [0, Phi_2)) that a
+        mounting angle (deg) gives: the inverse of ``check().mounting``
+        (absolute from a tooth centreline of gear 2 with a layout angle on a
+        physical design, else the turn of gear 3 from phi_2 = 0;
+        docs/mounting-datum.md). Reads the phasing of a gearbox as built."""
+        return self._d.phi2_of_mounting(float(mounting_angle_deg))
 
     def check_work(self) -> Result:
         """The estimated work of :meth:`check` before it runs (as ``gearopt
@@ -221,6 +234,7 @@ class Design:
         phi2: Optional[Values] = None,
         direction: Optional[str] = None,
         orders: int = 3,
+        progress: Progress = None,
     ) -> Result:
         """A sweep (``gearopt sweep``) over ``speed_rpm`` (rpm) or ``omega1``,
         for each ``phi2`` (default the design's), independent points or with
@@ -240,6 +254,7 @@ class Design:
                 _values("phi2", phi2),
                 direction,
                 orders,
+                progress,
             )
         )
 
@@ -260,12 +275,18 @@ class Design:
         t = None if torques_nm is None else [float(x) for x in torques_nm]
         return Result(self._d.loaded_te(t, relief_over_range))
 
-    def report(self, out: Union[str, os.PathLike], *, command: Optional[str] = None) -> Result:
+    def report(
+        self,
+        out: Union[str, os.PathLike],
+        *,
+        command: Optional[str] = None,
+        progress: Progress = None,
+    ) -> Result:
         """Write the design review (``gearopt report``) to ``out`` (a ``.md``
         path in an existing folder; figures beside it, every file written
         atomically). Returns ``report``, ``files`` and the ``check``.
         ``command`` is the line the footer shows (default "library call")."""
-        return Result(self._d.report(os.fspath(out), command))
+        return Result(self._d.report(os.fspath(out), command, progress))
 
 
 def recommend(
@@ -283,12 +304,14 @@ def recommend(
     top: int = 3,
     out: Optional[Union[str, os.PathLike]] = None,
     command: Optional[str] = None,
+    progress: Progress = None,
 ) -> Result:
     """Tooth sets and their phasing for the overall ratio ``ratio``
     (``gearopt recommend --json``) on ``base`` (default the built-in e-axle):
     enumerated, sized within the limits, the ``pool`` lightest analysed with
     the dynamic model, ranked. With ``out`` (a ``.md`` path) the report too.
     The defaults are the CLI's; the built-in run takes about a minute or two.
+    ``progress(n)`` is called as simulations finish.
     """
     return Result(
         _native.recommend(
@@ -305,5 +328,6 @@ def recommend(
             int(top),
             None if out is None else os.fspath(out),
             command,
+            progress,
         )
     )

@@ -4,7 +4,9 @@ Use the documented API of ``gearopt`` (python/gearopt/__init__.py); these
 functions return the CLI's ``--json`` results as plain dicts and lists.
 """
 
-from typing import Any, Optional, Tuple
+from typing import Any, Callable, Optional, Tuple
+
+_Progress = Optional[Callable[[int], Any]]
 
 __version__: str
 
@@ -36,7 +38,8 @@ class Design:
     def warnings(self) -> list[str]: ...
     @property
     def load_cases(self) -> list[str]: ...
-    def check(self) -> dict[str, Any]: ...
+    def check(self, progress: _Progress = None) -> dict[str, Any]: ...
+    def phi2_of_mounting(self, mounting_angle_deg: float) -> float: ...
     def check_work(self) -> dict[str, Any]: ...
     def simulate(
         self,
@@ -52,12 +55,15 @@ class Design:
         phi2: Optional[list[float]] = None,
         direction: Optional[str] = None,
         orders: int = 3,
+        progress: _Progress = None,
     ) -> dict[str, Any]: ...
     def stiffness(self) -> dict[str, Any]: ...
     def loaded_te(
         self, torques_nm: Optional[list[float]] = None, relief_over_range: bool = False
     ) -> dict[str, Any]: ...
-    def report(self, out: str, command: Optional[str] = None) -> dict[str, Any]: ...
+    def report(
+        self, out: str, command: Optional[str] = None, progress: _Progress = None
+    ) -> dict[str, Any]: ...
 
 def range(field: str, a: float, b: float, step: float) -> list[float]: ...
 def recommend(
@@ -74,4 +80,5 @@ def recommend(
     top: int = 3,
     out: Optional[str] = None,
     command: Optional[str] = None,
+    progress: _Progress = None,
 ) -> dict[str, Any]: ...

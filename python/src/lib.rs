@@ -91,6 +91,21 @@ fn to_py<'py, T: serde::Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound
         .map_err(|e| RunError::new_err(format!("converting the result: {e}")))
 }
 
+/// A Python callable as a progress callback: called with the number of
+/// simulations just finished, from the worker threads (each call takes the
+/// GIL); an exception it raises is reported as unraisable and the run goes
+/// on.
+fn progress_fn(cb: Option<Py<PyAny>>) -> Option<gearopt::ProgressFn> {
+    let cb = cb?;
+    Some(std::sync::Arc::new(move |n: u64| {
+        Python::attach(|py| {
+            if let Err(e) = cb.call1(py, (n,)) {
+                e.write_unraisable(py, Some(cb.bind(py)));
+            }
+        })
+    }))
+}
+
 /// A checked design and its train (`gearopt::Design`).
 #[pyclass(name = "Design", module = "gearopt._gearopt", frozen)]
 struct PyDesign {
@@ -152,12 +167,27 @@ impl PyDesign {
             .collect()
     }
 
-    /// `gearopt check --json`.
-    fn check<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let r = py
-            .detach(|| self.inner.check(&gearopt::CheckOptions::default()))
-            .map_err(py_err)?;
+    /// `gearopt check --json`; `progress(n)` as simulations finish.
+    #[pyo3(signature = (progress=None))]
+    fn check<'py>(
+        &self,
+        py: Python<'py>,
+        progress: Option<Py<PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let opts = gearopt::CheckOptions {
+            progress: progress_fn(progress),
+            ..Default::default()
+        };
+        let r = py.detach(|| self.inner.check(&opts)).map_err(py_err)?;
         to_py(py, &r)
+    }
+
+    /// The phasing phi_2 a mounting angle (deg) gives (the inverse of the
+    /// check's `mounting`).
+    fn phi2_of_mounting(&self, mounting_angle_deg: f64) -> PyResult<f64> {
+        self.inner
+            .phi2_of_mounting(mounting_angle_deg)
+            .map_err(py_err)
     }
 
     /// `gearopt check --dry-run --json`'s estimate: simulations, RK4 steps
@@ -197,7 +227,8 @@ impl PyDesign {
 
     /// `gearopt sweep --json`, and `columns`: the CSV's columns, numbers
     /// as float64 arrays (NaN for an empty cell), words as lists.
-    #[pyo3(signature = (speed_rpm=None, omega1=None, phi2=None, direction=None, orders=3))]
+    #[pyo3(signature = (speed_rpm=None, omega1=None, phi2=None, direction=None, orders=3, progress=None))]
+    #[allow(clippy::too_many_arguments)]
     fn sweep<'py>(
         &self,
         py: Python<'py>,
@@ -206,6 +237,7 @@ impl PyDesign {
         phi2: Option<Vec<f64>>,
         direction: Option<&str>,
         orders: u32,
+        progress: Option<Py<PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         use gearopt::analysis::sweep::Sweep;
         let direction = match direction {
@@ -227,6 +259,7 @@ impl PyDesign {
             phi2,
             direction,
             orders: Some(orders),
+            progress: progress_fn(progress),
             ..Default::default()
         };
         let (report, columns) = py
@@ -293,16 +326,18 @@ impl PyDesign {
     }
 
     /// `gearopt report --json`: the review written to `out` (`.md`).
-    #[pyo3(signature = (out, command=None))]
+    #[pyo3(signature = (out, command=None, progress=None))]
     fn report<'py>(
         &self,
         py: Python<'py>,
         out: PathBuf,
         command: Option<String>,
+        progress: Option<Py<PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let spec = gearopt::ReportSpec {
             out,
             command,
+            progress: progress_fn(progress),
             ..Default::default()
         };
         let r = py.detach(|| self.inner.report(&spec)).map_err(py_err)?;
@@ -320,7 +355,7 @@ fn range(field: &str, a: f64, b: f64, step: f64) -> PyResult<Vec<f64>> {
 #[pyfunction]
 #[pyo3(signature = (ratio, base=None, allow_implausible=false, tolerance="0.01".to_string(),
     teeth=(17, 150), stage_ratio=(1.0, 7.0), allow_undercut=false, min_contact_ratio=1.2,
-    pool=12, references=3, top=3, out=None, command=None))]
+    pool=12, references=3, top=3, out=None, command=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
 fn recommend<'py>(
     py: Python<'py>,
@@ -337,6 +372,7 @@ fn recommend<'py>(
     top: usize,
     out: Option<PathBuf>,
     command: Option<String>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let spec = gearopt::RecommendSpec {
         base: base.map(|d| d.inner.clone()),
@@ -352,7 +388,7 @@ fn recommend<'py>(
         top,
         out,
         command,
-        progress: None,
+        progress: progress_fn(progress),
     };
     let r = py.detach(|| gearopt::recommend(&spec)).map_err(py_err)?;
     to_py(py, &r)

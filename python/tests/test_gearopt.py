@@ -117,6 +117,37 @@ def test_check_equals_cli_check_json():
     assert ours.decision == theirs["decision"] and len(ours.load_cases) == 2
 
 
+def test_progress_counts_the_simulations_and_mounting_inverts(monkeypatch):
+    d = gearopt.Design.load(CASES)
+    counts = []
+    r = d.check(progress=counts.append)
+    assert len(counts) > 10 and all(n >= 1 for n in counts)
+    # Every simulation is counted once: the check's own count (stderr of
+    # the CLI) is the sum.
+    p = cli("check", CASES)
+    assert f": {sum(counts)} simulations" in p.stderr
+    # The mounting angle gives back its phasing (relative here: the fixture
+    # has no layout angle; the doc-test of phi2_of_mounting is absolute).
+    assert abs(d.phi2_of_mounting(r.mounting.angle_deg) - r.mounting.phi2) < 1e-9
+    # A dimensionless design's mounting is relative to phi_2 = 0.
+    paper = gearopt.Design.load(ROOT / "designs" / "paper-40-20.toml")
+    assert abs(paper.phi2_of_mounting(-0.25 * 360 / 20) - 0.25) < 1e-12
+    with pytest.raises(gearopt.InputError) as e:
+        paper.phi2_of_mounting(float("nan"))
+    assert e.value.field == "mounting_angle_deg"
+    # A callback that raises does not stop the run; its exception is
+    # reported as unraisable.
+    seen = []
+    monkeypatch.setattr(sys, "unraisablehook", seen.append)
+
+    def bad(n):
+        raise ValueError("callback")
+
+    s = d.sweep(speed_rpm=[3000.0, 6000.0], progress=bad)
+    assert len(s.points) == 2
+    assert seen and all(isinstance(u.exc_value, ValueError) for u in seen)
+
+
 def test_check_work_is_the_dry_run():
     ours = gearopt.Design.load(CASES).check_work()
     theirs = cli_json("check", CASES, "--dry-run")

@@ -233,6 +233,51 @@ impl Design {
         crate::design::check::check_design(&self.spec, &self.train, &settings, &progress)
     }
 
+    /// The phasing phi_2 (cycles of the stage-2 mesh, in `[0, Phi_2)`) that
+    /// a mounting angle gives, the inverse of the check's `mounting`
+    /// (docs/mounting-datum.md): with a `layout_angle_deg` on a physical
+    /// design `mounting_angle_deg` is the absolute angle from a tooth
+    /// centreline of gear 2 to one of gear 3 (mid-face planes for helical
+    /// gears), else the turn of gear 3 relative to its phi_2 = 0 position.
+    /// Use it to read the phasing of a gearbox as assembled.
+    ///
+    /// ```
+    /// let d = gearopt::Design::load("designs/spur-reducer.toml")?;
+    /// let r = d.check(&gearopt::CheckOptions::default())?;
+    /// let phi2 = d.phi2_of_mounting(r.mounting.angle_deg)?;
+    /// assert!((phi2 - r.mounting.phi2).abs() < 1e-9);
+    /// # Ok::<(), gearopt::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// An angle that is not finite.
+    pub fn phi2_of_mounting(&self, mounting_angle_deg: f64) -> Result<f64> {
+        use crate::datum::{OperatingCase, phi2_from_mounting};
+        if !mounting_angle_deg.is_finite() {
+            return Err(Error::invalid(
+                "mounting_angle_deg",
+                mounting_angle_deg,
+                "a finite angle in degrees",
+            ));
+        }
+        let rule = self.train.phasing();
+        if let (Some(layout), crate::input::DesignForm::Physical(p)) =
+            (self.spec.layout_angle_deg, &self.spec.form)
+        {
+            let st = crate::model::build::physical_stages(self.spec.teeth, p)?;
+            let phi = phi2_from_mounting(
+                &st[0].mesh,
+                &st[1].mesh,
+                layout,
+                mounting_angle_deg,
+                OperatingCase::NORMAL,
+            )?;
+            return Ok(rule.reduce(phi));
+        }
+        // A relative turn of gear 3 by `change` deg: phi2 = -(z3 / 360) change.
+        Ok(rule.reduce(-mounting_angle_deg * self.spec.teeth[2] as f64 / 360.0))
+    }
+
     /// The estimated work of [`Design::check`] with `opts` before it runs
     /// (`gearopt check --dry-run`): simulations, RK4 steps (expected and at
     /// most), memory; [`crate::analysis::budget::Work::seconds`] turns
