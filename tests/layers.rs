@@ -106,12 +106,16 @@ fn edges() -> BTreeMap<String, BTreeMap<String, BTreeSet<String>>> {
     g
 }
 
-/// The modules `src/lib.rs` declares.
+/// The modules `src/lib.rs` declares (public or crate-private).
 fn declared_modules() -> BTreeSet<String> {
     let lib =
         std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("src/lib.rs")).unwrap();
     lib.lines()
-        .filter_map(|l| l.trim().strip_prefix("pub mod "))
+        .filter_map(|l| {
+            let l = l.trim();
+            l.strip_prefix("pub mod ")
+                .or_else(|| l.strip_prefix("pub(crate) mod "))
+        })
         .map(|m| m.trim_end_matches(';').to_string())
         .collect()
 }
