@@ -347,6 +347,15 @@ impl Design {
     /// its figures and the Markdown report, or the review of an unbounded
     /// response found in the band. See [`Design::report`] to write it.
     ///
+    /// ```
+    /// let d = gearopt::Design::load("tests/fixtures/load-cases.toml")?;
+    /// let r = d.review(&gearopt::ReviewSpec { stem: "fixture".into(), ..Default::default() })?;
+    /// let md = r.files.last().unwrap();
+    /// assert_eq!(md.name, "fixture.md");
+    /// assert!(md.text.contains(r.outcome.decision()));
+    /// # Ok::<(), gearopt::Error>(())
+    /// ```
+    ///
     /// # Errors
     /// As [`Design::check`], but an unbounded response, which is the
     /// review's finding.
@@ -392,9 +401,12 @@ impl Design {
     /// Every file is written atomically (a temporary file renamed), the
     /// figures first and the Markdown last.
     ///
-    /// ```no_run
-    /// let d = gearopt::Design::load("designs/spur-reducer.toml")?;
-    /// let r = d.report(&gearopt::ReportSpec { out: "review.md".into(), ..Default::default() })?;
+    /// ```
+    /// let dir = tempfile::tempdir().unwrap();
+    /// let d = gearopt::Design::load("tests/fixtures/load-cases.toml")?;
+    /// let out = dir.path().join("review.md");
+    /// let r = d.report(&gearopt::ReportSpec { out: out.clone(), ..Default::default() })?;
+    /// assert!(out.is_file() && r.files.len() > 1);
     /// println!("{}: {}", r.report, r.outcome.decision());
     /// # Ok::<(), gearopt::Error>(())
     /// ```

@@ -102,6 +102,15 @@ impl Design {
     /// [`crate::input::parse_design`] returns them) with its train. Such a
     /// design has no text to apply [`Design::with`] to.
     ///
+    /// ```
+    /// let text = std::fs::read_to_string("designs/paper-40-20.toml").unwrap();
+    /// let spec = gearopt::input::parse_design(&text, "paper-40-20.toml".as_ref())?;
+    /// let d = gearopt::Design::from_spec(spec)?;
+    /// assert_eq!(d.spec().teeth[1], 40);
+    /// assert!(d.with("phi2", "0.1").is_err());
+    /// # Ok::<(), gearopt::Error>(())
+    /// ```
+    ///
     /// # Errors
     /// A train that cannot be built from `spec` (a geometry the stiffness
     /// model refuses).
@@ -170,6 +179,15 @@ impl Design {
 
     /// The design as it runs in its load case `name` (`[[load_case]]`,
     /// docs/model.md section 24): that case's torque, band and flank.
+    ///
+    /// ```
+    /// let d = gearopt::Design::load("tests/fixtures/load-cases.toml")?;
+    /// let coast = d.load_case("coast")?;
+    /// let at = gearopt::SimulateSpec { speed_rpm: Some(6000.0), ..Default::default() };
+    /// assert!(coast.simulate(&at)?.rms.to_array()[3] > 0.0);
+    /// assert!(d.load_case("regen").unwrap_err().to_string().contains("\"coast\""));
+    /// # Ok::<(), gearopt::Error>(())
+    /// ```
     ///
     /// # Errors
     /// No case of that name (the error lists the design's cases).
@@ -304,6 +322,17 @@ impl Design {
 
     /// One operating point (`gearopt simulate`): the steady-state measures
     /// at `spec`'s speed and phasing.
+    ///
+    /// ```
+    /// use gearopt::{Design, SimulateSpec};
+    /// let d = Design::load("designs/spur-reducer.toml")?;
+    /// let r = d.simulate(&SimulateSpec { speed_rpm: Some(9000.0), phi2: Some(0.25), ..Default::default() })?;
+    /// assert_eq!(r.phi2, 0.25);
+    /// assert_eq!(r.orders.len(), 2 * 3); // three mesh orders per stage
+    /// let bad = d.simulate(&SimulateSpec { phi2: Some(1.0), ..Default::default() });
+    /// assert!(bad.unwrap_err().to_string().contains("invalid phi2 = 1"));
+    /// # Ok::<(), gearopt::Error>(())
+    /// ```
     ///
     /// # Errors
     /// A speed outside what the solver accepts, a diverging integration.
