@@ -57,7 +57,9 @@ class Result(dict):
     """A result as the CLI's JSON: a dict whose keys read as attributes too.
 
     Nested objects are :class:`Result` as well; ``to_dict()`` gives plain
-    dicts and lists (numpy arrays as lists), e.g. for ``json.dumps``.
+    dicts and lists (numpy arrays as lists), e.g. for ``json.dumps``. A key
+    that is also a dict method (``values``, ``items``, ``keys``, ``copy``)
+    reads only by index: ``level["values"]``.
     """
 
     def __init__(self, value: dict):
