@@ -291,14 +291,7 @@ impl PyDesign {
         let out = to_py(py, &r)?;
         let rows = r.curve_rows();
         let curve = PyDict::new(py);
-        let names = [
-            "stage",
-            "psi",
-            "g_exact",
-            "g_fourier",
-            "k_exact_n_per_m",
-            "k_fourier_n_per_m",
-        ];
+        let names = gearopt::StiffnessReport::CURVE_COLUMNS;
         for (j, name) in names.iter().enumerate() {
             let col: Vec<f64> = rows.iter().map(|r| r[j]).collect();
             curve.set_item(name, col.into_pyarray(py))?;

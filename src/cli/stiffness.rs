@@ -35,14 +35,7 @@ pub fn run(a: Args) -> Result<()> {
     let outs = &report.stages;
     if let Some(path) = &a.csv {
         let rows = report.curve_rows();
-        let header = [
-            "stage",
-            "psi",
-            "g_exact",
-            "g_fourier",
-            "k_exact_n_per_m",
-            "k_fourier_n_per_m",
-        ];
+        let header = gearopt::StiffnessReport::CURVE_COLUMNS;
         write_file(path, &csv(&header, rows).replace("NaN", ""))?;
     }
     if csv_only {

@@ -99,10 +99,21 @@ pub struct StiffnessReport {
 }
 
 impl StiffnessReport {
-    /// The curve over one mesh cycle, a row per sample and stage: `[stage,
-    /// psi, g_exact, g_fourier, k_exact_n_per_m, k_fourier_n_per_m]` (the
-    /// CSV of `gearopt stiffness --csv`; NaN stiffness for a dimensionless
-    /// design).
+    /// The columns of [`StiffnessReport::curve_rows`] (the header of
+    /// `gearopt stiffness --csv`): stage, psi (mesh cycles), the exact and
+    /// the Fourier shape relative to the mean, the same in N/m.
+    pub const CURVE_COLUMNS: [&'static str; 6] = [
+        "stage",
+        "psi",
+        "g_exact",
+        "g_fourier",
+        "k_exact_n_per_m",
+        "k_fourier_n_per_m",
+    ];
+
+    /// The curve over one mesh cycle, a row per sample and stage, in the
+    /// order of [`StiffnessReport::CURVE_COLUMNS`] (the CSV of `gearopt
+    /// stiffness --csv`; NaN stiffness for a dimensionless design).
     pub fn curve_rows(&self) -> Vec<[f64; 6]> {
         let mut rows = Vec::new();
         for o in &self.stages {
