@@ -56,6 +56,15 @@ fn with_is_set_and_a_load_case_is_the_commands() {
     )
     .unwrap();
     assert_eq!(w.spec(), &set);
+    // A design of one load case stays in it when changed.
+    let coast_then_set = d
+        .load_case("coast")
+        .unwrap()
+        .with("mesh.damping_ratio", "[0.07, 0.05]")
+        .unwrap();
+    let set_then_coast = w.load_case("coast").unwrap();
+    assert_eq!(coast_then_set.spec(), set_then_coast.spec());
+    assert_ne!(coast_then_set.spec(), w.spec());
     let e = d.with("mesh.damping_ratio", "[-1.0, 0.05]").unwrap_err();
     assert!(
         e.is_input_error() && e.to_string().contains("mesh.damping_ratio[0]"),

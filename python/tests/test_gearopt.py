@@ -228,11 +228,17 @@ def test_recommend_equals_the_cli(tmp_path):
 
 def test_the_gil_is_released_during_a_sweep():
     d = gearopt.Design.load(SPUR)
-    speeds = (2000, 16000, 50)
-    start = time.monotonic()
-    d.sweep(speed_rpm=speeds)
-    alone = time.monotonic() - start
-    assert alone > 0.1, "the sweep is too short to tell"
+    # A sweep long enough to tell (denser on a faster machine).
+    step = 100.0
+    while True:
+        speeds = (2000, 16000, step)
+        start = time.monotonic()
+        d.sweep(speed_rpm=speeds)
+        alone = time.monotonic() - start
+        if alone > 0.2 or step < 1.0:
+            break
+        step /= 2
+    assert alone > 0.2, "the sweep is too short to tell"
     done = threading.Event()
 
     def work():

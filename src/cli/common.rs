@@ -109,9 +109,6 @@ pub fn mid_band_omega1(
     Ok(0.5 * (lo + hi))
 }
 
-/// Largest number of values a range flag may expand to.
-const MAX_RANGE_VALUES: usize = 1_000_000;
-
 /// Parse `A:B:STEP` (inclusive of `B` within 1e-9 of a step) or a single
 /// value `X` into the list of values `A + k STEP`. `flag` names the flag in
 /// errors.
@@ -134,13 +131,15 @@ pub fn parse_range(flag: &str, text: &str) -> Result<Vec<f64>> {
                     "invalid --{flag} `{text}`: expected A:B:STEP with A <= B and STEP > 0"
                 )));
             }
-            let n = ((b - a) / step + 1e-9).floor() as usize + 1;
-            if n > MAX_RANGE_VALUES {
-                return Err(input_error(format!(
-                    "invalid --{flag} `{text}`: {n} values, at most {MAX_RANGE_VALUES}"
-                )));
-            }
-            Ok((0..n).map(|k| a + k as f64 * step).collect())
+            // The library's range (the front door's sweeps count the same
+            // values); only its count can fail here.
+            gearopt::range(flag, a, b, step).map_err(|_| {
+                let n = ((b - a) / step + 1e-9).floor() + 1.0;
+                input_error(format!(
+                    "invalid --{flag} `{text}`: {n} values, at most {}",
+                    gearopt::front::MAX_RANGE_VALUES
+                ))
+            })
         }
         _ => Err(input_error(format!(
             "invalid --{flag} `{text}`: expected X or A:B:STEP"
@@ -274,10 +273,7 @@ pub fn omega1_from_rpm(train: &GearTrain, rpm: f64, text: &str) -> Result<f64> {
 /// dimensionless design. A function of `omega1` alone: `--speed-rpm N` and
 /// the equivalent `--omega1` give identical output.
 pub fn speed_rpm(train: &GearTrain, omega1: f64) -> Option<f64> {
-    train
-        .physical
-        .as_ref()
-        .map(|p| (p.rpm_from_omega1(omega1) * 1e6).round() / 1e6)
+    gearopt::front::speed_rpm(train, omega1)
 }
 
 /// The label of a speed axis: input rpm for a physical design, else Omega1.

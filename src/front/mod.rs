@@ -54,6 +54,9 @@ pub struct Design {
     /// whole design.
     source: Option<Arc<(String, PathBuf)>>,
     overrides: Vec<DesignOverride>,
+    /// The load case this design runs ([`Design::load_case`]), applied
+    /// again after [`Design::with`] re-checks the text.
+    case: Option<String>,
     /// The train of `spec`.
     train: GearTrain,
     /// Values that are valid but unlikely (unit slips), as data.
@@ -121,6 +124,7 @@ impl Design {
             spec,
             source: None,
             overrides: Vec::new(),
+            case: None,
             train,
         })
     }
@@ -142,6 +146,7 @@ impl Design {
             spec,
             source: Some(Arc::new((text, origin))),
             overrides,
+            case: None,
             train,
             warnings,
         })
@@ -149,7 +154,8 @@ impl Design {
 
     /// The design with `key` (dotted, e.g. `mesh.damping_ratio`) set to
     /// `value` (a TOML value, e.g. `[0.05, 0.05]`), as `--set key=value`
-    /// does: the whole design checked again and its train rebuilt.
+    /// does: the whole design checked again and its train rebuilt (a
+    /// design of one load case stays in that case).
     ///
     /// ```
     /// let d = gearopt::Design::load("designs/spur-reducer.toml")?;
@@ -174,7 +180,11 @@ impl Design {
             ));
         };
         let (text, origin) = &**source;
-        Design::from_source(text.clone(), origin.clone(), overrides)
+        let whole = Design::from_source(text.clone(), origin.clone(), overrides)?;
+        match &self.case {
+            Some(name) => whole.load_case(name),
+            None => Ok(whole),
+        }
     }
 
     /// The design as it runs in its load case `name` (`[[load_case]]`,
@@ -200,6 +210,7 @@ impl Design {
             spec,
             source: self.source.clone(),
             overrides: self.overrides.clone(),
+            case: Some(case.name.clone()),
             train,
         })
     }
@@ -253,10 +264,12 @@ impl Design {
 
     /// The phasing phi_2 (cycles of the stage-2 mesh, in `[0, Phi_2)`) that
     /// a mounting angle gives, the inverse of the check's `mounting`
-    /// (docs/mounting-datum.md): with a `layout_angle_deg` on a physical
-    /// design `mounting_angle_deg` is the absolute angle from a tooth
-    /// centreline of gear 2 to one of gear 3 (mid-face planes for helical
-    /// gears), else the turn of gear 3 relative to its phi_2 = 0 position.
+    /// (docs/mounting-datum.md): where the check gives an absolute datum (a
+    /// physical design with `layout_angle_deg` and a mounting tolerance
+    /// below half the mounting period) `mounting_angle_deg` is the angle
+    /// from a tooth centreline of gear 2 to one of gear 3 (mid-face planes
+    /// for helical gears), else the turn of gear 3 relative to its
+    /// phi_2 = 0 position, as the check's `mounting.reference` says.
     /// Use it to read the phasing of a gearbox as assembled.
     ///
     /// ```
@@ -270,30 +283,11 @@ impl Design {
     /// # Errors
     /// An angle that is not finite.
     pub fn phi2_of_mounting(&self, mounting_angle_deg: f64) -> Result<f64> {
-        use crate::datum::{OperatingCase, phi2_from_mounting};
-        if !mounting_angle_deg.is_finite() {
-            return Err(Error::invalid(
-                "mounting_angle_deg",
-                mounting_angle_deg,
-                "a finite angle in degrees",
-            ));
-        }
-        let rule = self.train.phasing();
-        if let (Some(layout), crate::input::DesignForm::Physical(p)) =
-            (self.spec.layout_angle_deg, &self.spec.form)
-        {
-            let st = crate::model::build::physical_stages(self.spec.teeth, p)?;
-            let phi = phi2_from_mounting(
-                &st[0].mesh,
-                &st[1].mesh,
-                layout,
-                mounting_angle_deg,
-                OperatingCase::NORMAL,
-            )?;
-            return Ok(rule.reduce(phi));
-        }
-        // A relative turn of gear 3 by `change` deg: phi2 = -(z3 / 360) change.
-        Ok(rule.reduce(-mounting_angle_deg * self.spec.teeth[2] as f64 / 360.0))
+        crate::design::check::mounting::phi2_of_mounting(
+            &self.spec,
+            &self.train,
+            mounting_angle_deg,
+        )
     }
 
     /// The estimated work of [`Design::check`] with `opts` before it runs
@@ -337,30 +331,15 @@ impl Design {
     /// # Errors
     /// A speed outside what the solver accepts, a diverging integration.
     pub fn simulate(&self, spec: &SimulateSpec) -> Result<Response> {
-        let omega1 = match (spec.speed_rpm, spec.omega1, self.train.physical.as_ref()) {
-            (Some(_), Some(_), _) => {
-                return Err(Error::invalid(
-                    "SimulateSpec",
-                    "speed_rpm and omega1",
-                    "one of speed_rpm (physical designs) and omega1",
-                ));
-            }
-            (Some(rpm), None, Some(p)) => {
-                crate::error::check_positive("speed_rpm", rpm)?;
-                p.omega1_from_rpm(rpm)
-            }
-            (Some(rpm), None, None) => {
-                return Err(Error::invalid(
-                    "speed_rpm",
-                    rpm,
-                    "omega1 for a dimensionless design (it has no rpm)",
-                ));
-            }
-            (None, Some(w), _) => crate::error::check_positive("omega1", w)?,
-            (None, None, _) => {
+        let omega1 = match (spec.speed_rpm, spec.omega1) {
+            (None, None) => {
                 let (band, _) = crate::design::check::band_of(&self.spec, &self.train)?;
                 0.5 * (band[0] + band[1])
             }
+            (rpm, w) => self.omegas(
+                rpm.as_ref().map(std::slice::from_ref),
+                w.as_ref().map(std::slice::from_ref),
+            )?[0],
         };
         let phi2 = spec.phi2.unwrap_or(self.spec.phi2);
         if !(0.0..1.0).contains(&phi2) {

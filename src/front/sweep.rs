@@ -196,8 +196,8 @@ impl Design {
     }
 
     /// The Omega1 values of a request: `omega1` as given, or `speed_rpm`
-    /// converted (physical designs).
-    fn omegas(&self, rpm: Option<&[f64]>, omega1: Option<&[f64]>) -> Result<Vec<f64>> {
+    /// converted (physical designs); each checked > 0.
+    pub(super) fn omegas(&self, rpm: Option<&[f64]>, omega1: Option<&[f64]>) -> Result<Vec<f64>> {
         match (rpm, omega1) {
             (Some(_), Some(_)) => Err(Error::invalid(
                 "speed_rpm and omega1",

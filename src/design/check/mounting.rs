@@ -52,11 +52,7 @@ pub(super) fn mounting_of(
     let rule = train.phasing();
     let period = rule.mounting_angle_period_deg;
     let tol = design.advisor.mounting_tolerance_deg;
-    if let (Some(layout), crate::input::DesignForm::Physical(p)) =
-        (design.layout_angle_deg, &design.form)
-        && tol > 0.0
-        && tol < period / 2.0
-    {
+    if let Some((layout, p)) = absolute_layout(design, train) {
         {
             let st = crate::model::build::physical_stages(design.teeth, p)?;
             let datum = mounting_datum(
@@ -99,8 +95,7 @@ pub(super) fn mounting_of(
     if angle >= period - 1e-9 * period {
         angle = 0.0;
     }
-    // change = -(360 / z3) phi2 (mod period)  =>  phi2 = -(z3 / 360) change.
-    let phi = rule.reduce(-angle * design.teeth[2] as f64 / 360.0);
+    let phi = phi2_of_turn(design, train, angle);
     Ok(Mounting {
         reference: "relative".into(),
         angle_deg: angle,
@@ -113,6 +108,64 @@ pub(super) fn mounting_of(
         ),
         datum: None,
     })
+}
+
+/// The layout angle and gear data when the mounting of `design` is an
+/// absolute datum (tooth centreline of gear 2 to one of gear 3): a
+/// physical design with `[phasing] layout_angle_deg` and a mounting
+/// tolerance in `(0, period / 2)`; `None`: the mounting is a turn of gear 3
+/// relative to its `phi2 = 0` position.
+fn absolute_layout<'a>(
+    design: &'a Design,
+    train: &GearTrain,
+) -> Option<(f64, &'a crate::input::PhysicalSpec)> {
+    let period = train.phasing().mounting_angle_period_deg;
+    let tol = design.advisor.mounting_tolerance_deg;
+    match (design.layout_angle_deg, &design.form) {
+        (Some(layout), crate::input::DesignForm::Physical(p))
+            if tol > 0.0 && tol < period / 2.0 =>
+        {
+            Some((layout, p))
+        }
+        _ => None,
+    }
+}
+
+/// The phasing of a turn of gear 3 by `angle` deg from its `phi2 = 0`
+/// position: `change = -(360 / z3) phi2 (mod period)`, so `phi2 = -(z3 /
+/// 360) change`.
+fn phi2_of_turn(design: &Design, train: &GearTrain, angle: f64) -> f64 {
+    train
+        .phasing()
+        .reduce(-angle * design.teeth[2] as f64 / 360.0)
+}
+
+/// The phasing (in `[0, Phi_2)`) that the mounting angle `angle_deg` of
+/// [`mounting_of`] gives: the inverse of its absolute datum (mid-face
+/// planes for helical gears) or of its relative turn, whichever the design
+/// gets.
+pub fn phi2_of_mounting(design: &Design, train: &GearTrain, angle_deg: f64) -> Result<f64> {
+    if !angle_deg.is_finite() {
+        return Err(crate::error::Error::invalid(
+            "mounting_angle_deg",
+            angle_deg,
+            "a finite angle in degrees",
+        ));
+    }
+    match absolute_layout(design, train) {
+        Some((layout, p)) => {
+            let st = crate::model::build::physical_stages(design.teeth, p)?;
+            let phi = crate::datum::phi2_from_mounting(
+                &st[0].mesh,
+                &st[1].mesh,
+                layout,
+                angle_deg,
+                crate::datum::OperatingCase::NORMAL,
+            )?;
+            Ok(train.phasing().reduce(phi))
+        }
+        None => Ok(phi2_of_turn(design, train, angle_deg)),
+    }
 }
 
 #[cfg(test)]
@@ -155,5 +208,49 @@ mod tests {
         );
         let json = serde_json::to_value(&spur).unwrap();
         assert!(json["datum"].get("planes").is_none());
+    }
+
+    /// The inverse gives back the rounded phasing of every kind of
+    /// mounting: absolute (spur and helical, mid-face planes) and relative
+    /// (no layout angle; a layout angle with a tolerance of half the period
+    /// or more, where the check falls back to the relative turn).
+    #[test]
+    fn phi2_of_mounting_inverts_every_kind_of_mounting() {
+        let spur = include_str!("../../../designs/spur-reducer.toml");
+        let helical = include_str!("../../../tests/fixtures/helical-relief.toml");
+        let wide = spur.replace(
+            "mounting_tolerance_deg = 0.5",
+            "mounting_tolerance_deg = 5.0",
+        );
+        let cases = [
+            (spur.to_string(), "absolute"),
+            (
+                format!("{helical}\n[phasing]\nlayout_angle_deg = 180.0\n"),
+                "absolute",
+            ),
+            (helical.to_string(), "relative"),
+            (wide, "relative"),
+        ];
+        for (text, reference) in cases {
+            let design = crate::input::parse_design(&text, Path::new("test.toml")).unwrap();
+            let train = crate::model::build::train_from_design(&design).unwrap();
+            for phi in [0.0, 0.1, 0.37] {
+                let phi = train.phasing().reduce(phi);
+                let m = mounting_of(&design, &train, phi, 0.01).unwrap();
+                assert_eq!(m.reference, reference, "{}", design.name);
+                let back = phi2_of_mounting(&design, &train, m.angle_deg).unwrap();
+                let period = train.phasing().phasing_range;
+                let d = (back - m.phi2).abs();
+                assert!(
+                    d.min(period - d) < 1e-9,
+                    "{}: {back} vs {}",
+                    design.name,
+                    m.phi2
+                );
+            }
+        }
+        let design = crate::input::parse_design(spur, Path::new("test.toml")).unwrap();
+        let train = crate::model::build::train_from_design(&design).unwrap();
+        assert!(phi2_of_mounting(&design, &train, f64::NAN).is_err());
     }
 }
