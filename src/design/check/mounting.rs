@@ -141,7 +141,7 @@ fn phi2_of_turn(design: &Design, train: &GearTrain, angle: f64) -> f64 {
 }
 
 /// The phasing (in `[0, Phi_2)`) that the mounting angle `angle_deg` of
-/// [`mounting_of`] gives: the inverse of its absolute datum (mid-face
+/// the check's [`Mounting`] gives: the inverse of its absolute datum (mid-face
 /// planes for helical gears) or of its relative turn, whichever the design
 /// gets.
 pub fn phi2_of_mounting(design: &Design, train: &GearTrain, angle_deg: f64) -> Result<f64> {
